@@ -1,0 +1,222 @@
+//! SPH smoothing kernels in 2D.
+//!
+//! Both kernels have compact support `2h`. [`Kernel::w`] is the kernel value
+//! `W(r, h)` and [`Kernel::dw`] its radial derivative `∂W/∂r`; the gradient
+//! with respect to particle `i` of `W(|x_i − x_j|)` is `dw(r)·x_ij/r`.
+
+use crate::{Real, Vec2};
+use std::f64::consts::PI;
+
+/// Which kernel function to use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KernelKind {
+    /// The seed's cubic B-spline (Monaghan & Lattanzio 1985), written as
+    /// `W = f(q)/S` with `f(q) = ((2−q)³ − 4(1−q)³)/6` for `q < 1`,
+    /// `(2−q)³/6` for `1 ≤ q < 2`, `S = 14/30·π·h²` (that is the usual
+    /// 2D normalisation `10/(7πh²)` of `1 − 1.5q² + 0.75q³`).
+    CubicSpline,
+    /// Wendland C2 (Wendland 1995), 2D: `W = 7/(4πh²)·(1 − q/2)⁴·(2q + 1)`.
+    /// The default of DualSPHysics; no pairing instability.
+    WendlandC2,
+}
+
+impl KernelKind {
+    /// Name used in scenario files.
+    pub fn name(self) -> &'static str {
+        match self {
+            KernelKind::CubicSpline => "cubic-spline",
+            KernelKind::WendlandC2 => "wendland-c2",
+        }
+    }
+    /// Parse a scenario-file name.
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "cubic-spline" => Some(KernelKind::CubicSpline),
+            "wendland-c2" => Some(KernelKind::WendlandC2),
+            _ => None,
+        }
+    }
+}
+
+/// A kernel with its smoothing length `h` (m) baked in.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kernel {
+    /// Kernel function.
+    pub kind: KernelKind,
+    /// Smoothing length `h` (m); the support radius is `2h`.
+    pub h: Real,
+    inv_h: Real,
+    norm: Real,
+}
+
+impl Kernel {
+    /// A kernel of the given kind and smoothing length `h` (m, > 0).
+    pub fn new(kind: KernelKind, h: Real) -> Self {
+        let norm = match kind {
+            KernelKind::CubicSpline => 1.0 / (14.0 / 30.0 * PI * h * h),
+            KernelKind::WendlandC2 => 7.0 / (4.0 * PI * h * h),
+        };
+        Kernel {
+            kind,
+            h,
+            inv_h: 1.0 / h,
+            norm,
+        }
+    }
+
+    /// Support radius `2h` (m): `W = 0` for `r ≥ 2h`.
+    #[inline]
+    pub fn support(&self) -> Real {
+        2.0 * self.h
+    }
+
+    /// Kernel value `W(r)` (1/m²).
+    #[inline]
+    pub fn w(&self, r: Real) -> Real {
+        let q = r * self.inv_h;
+        if q >= 2.0 {
+            return 0.0;
+        }
+        match self.kind {
+            KernelKind::CubicSpline => {
+                let a = 2.0 - q;
+                let mut f = a * a * a;
+                if q < 1.0 {
+                    let b = 1.0 - q;
+                    f -= 4.0 * b * b * b;
+                }
+                self.norm * f / 6.0
+            }
+            KernelKind::WendlandC2 => {
+                let a = 1.0 - 0.5 * q;
+                let a2 = a * a;
+                self.norm * a2 * a2 * (2.0 * q + 1.0)
+            }
+        }
+    }
+
+    /// Radial derivative `∂W/∂r` (1/m³); zero at `r = 0` and for `r ≥ 2h`.
+    #[inline]
+    pub fn dw(&self, r: Real) -> Real {
+        let q = r * self.inv_h;
+        if q >= 2.0 {
+            return 0.0;
+        }
+        match self.kind {
+            KernelKind::CubicSpline => {
+                let a = 2.0 - q;
+                let mut f = -3.0 * a * a;
+                if q < 1.0 {
+                    let b = 1.0 - q;
+                    f += 12.0 * b * b;
+                }
+                self.norm * f / 6.0 * self.inv_h
+            }
+            KernelKind::WendlandC2 => {
+                let a = 1.0 - 0.5 * q;
+                self.norm * (-5.0 * q * a * a * a) * self.inv_h
+            }
+        }
+    }
+
+    /// Gradient `∇_i W(x_ij)` for `x_ij = x_i − x_j` at distance `r = |x_ij| > 0`.
+    #[inline]
+    pub fn grad_w(&self, x_ij: Vec2, r: Real) -> Vec2 {
+        if r <= 0.0 {
+            return Vec2::ZERO;
+        }
+        x_ij * (self.dw(r) / r)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const KINDS: [KernelKind; 2] = [KernelKind::CubicSpline, KernelKind::WendlandC2];
+
+    /// ∫ W dA over the support must be 1: midpoint rule in r with 20 000
+    /// rings gives an error ~1e-8, so 1e-6 is a safe bound.
+    #[test]
+    fn integrates_to_one() {
+        for kind in KINDS {
+            let k = Kernel::new(kind, 0.7);
+            let n = 20_000;
+            let dr = k.support() / n as Real;
+            let s: Real = (0..n)
+                .map(|i| {
+                    let r = (i as Real + 0.5) * dr;
+                    k.w(r) * 2.0 * PI * r * dr
+                })
+                .sum();
+            assert!((s - 1.0).abs() < 1e-6, "{kind:?}: {s}");
+        }
+    }
+
+    /// On a square lattice of spacing dx with h = 1.5 dx, the Shepard sum
+    /// Σ_j W_ij·dx² is 1 to within the quadrature error of the lattice (≈1e-3
+    /// for these smooth kernels at this resolution); 1% bounds it.
+    #[test]
+    fn lattice_partition_of_unity() {
+        for kind in KINDS {
+            let dx = 0.1;
+            let k = Kernel::new(kind, 1.5 * dx);
+            let mut s = 0.0;
+            for a in -5..=5 {
+                for b in -5..=5 {
+                    let r = ((a * a + b * b) as Real).sqrt() * dx;
+                    s += k.w(r) * dx * dx;
+                }
+            }
+            assert!((s - 1.0).abs() < 0.01, "{kind:?}: {s}");
+        }
+    }
+
+    /// The gradient sums to zero on a symmetric lattice (exact to round-off)
+    /// and is antisymmetric: ∇_i W(x_ij) = −∇_j W(x_ji).
+    #[test]
+    fn gradient_antisymmetric_and_balanced() {
+        for kind in KINDS {
+            let dx = 0.1;
+            let k = Kernel::new(kind, 1.3 * dx);
+            let mut g = Vec2::ZERO;
+            for a in -4..=4 {
+                for b in -4..=4 {
+                    let x_ij = Vec2::new(a as Real, b as Real) * dx;
+                    let r = x_ij.length();
+                    let gij = k.grad_w(x_ij, r);
+                    let gji = k.grad_w(-x_ij, r);
+                    assert!((gij + gji).length() < 1e-12);
+                    g += gij;
+                }
+            }
+            assert!(g.length() < 1e-9, "{kind:?}: {g}");
+        }
+    }
+
+    /// Compact support, non-negativity, monotone decrease, and dw matching a
+    /// central finite difference (O(ε²) error, ε = 1e-6 h → 1e-5 relative).
+    #[test]
+    fn support_sign_and_derivative() {
+        for kind in KINDS {
+            let h = 0.3;
+            let k = Kernel::new(kind, h);
+            assert_eq!(k.w(2.0 * h), 0.0);
+            assert_eq!(k.w(2.5 * h), 0.0);
+            assert_eq!(k.dw(2.0 * h), 0.0);
+            let mut prev = Real::INFINITY;
+            for i in 0..200 {
+                let r = i as Real * 0.01 * h;
+                let w = k.w(r);
+                assert!(w >= 0.0 && w <= prev);
+                prev = w;
+                if i > 0 {
+                    let e = 1e-6 * h;
+                    let fd = (k.w(r + e) - k.w(r - e)) / (2.0 * e);
+                    let scale = k.dw(h).abs();
+                    assert!((fd - k.dw(r)).abs() < 1e-5 * scale, "{kind:?} r={r}");
+                }
+            }
+        }
+    }
+}

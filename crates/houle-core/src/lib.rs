@@ -1,0 +1,82 @@
+//! houle-core: the physics of houle, a 2D free-surface SPH simulator.
+//!
+//! A [`World`] is a [`State`] (fluid particles, wall particles, the tank,
+//! material, body forces, neighbour grids) and a [`Model`] that advances it.
+//! Each call of [`World::step`]:
+//!
+//! 1. the model integrates one time step. For the default `wcsph` model this
+//!    is kick-drift-kick: half-kick velocities and densities with the last
+//!    accelerations, drift positions, apply the tank (periodic wrap,
+//!    outflow through openings), rebuild the neighbour grid by counting sort
+//!    and reorder particles by cell, evaluate the equation of state, the
+//!    wall-particle pressures (Adami et al. 2012) and the forces and density
+//!    rates, then half-kick again and choose the next time step;
+//! 2. the world runs cheap health checks and returns a [`StepError`] when a
+//!    value is not finite or a particle has left the tank.
+//!
+//! Every per-particle pass is a gather over neighbours in a fixed order, so
+//! results are bit-identical whatever the number of threads.
+//!
+//! The seed's teaching models (`seed-particle`, `seed-spring`, `seed-sph`)
+//! are models like any other; see [`model`].
+
+pub mod domain;
+pub mod fields;
+pub mod kernel;
+pub mod model;
+pub mod neighbors;
+pub mod par;
+pub mod params;
+pub mod particles;
+pub mod probes;
+pub mod world;
+
+/// Floating-point type of the simulation (f64: validation needs it).
+pub type Real = f64;
+/// 2D vector of [`Real`].
+pub type Vec2 = glam::DVec2;
+
+pub use domain::{Domain, Opening, Side, TankMotion};
+pub use kernel::{Kernel, KernelKind};
+pub use model::{Model, ModelKind};
+pub use params::{ParamDecl, ParamKind, ParamSet, ParamValue};
+pub use particles::{Boundary, Fluid};
+pub use world::{Forcing, Material, State, StepError, World};
+
+#[cfg(test)]
+pub(crate) mod testing {
+    use super::*;
+
+    /// A closed box `[0, w] × [0, h]` without wall particles holding the
+    /// given particles, spacing `dx`, water-like material.
+    pub fn box_state(x: &[Vec2], v: &[Vec2], w: Real, h: Real, dx: Real) -> State {
+        let mut fluid = Fluid::default();
+        for (p, u) in x.iter().zip(v) {
+            fluid.push(*p, *u, 1000.0 * dx * dx, 1000.0);
+        }
+        let domain = Domain {
+            min: Vec2::ZERO,
+            max: Vec2::new(w, h),
+            closed_top: true,
+            periodic_x: false,
+            openings: vec![],
+            wall_thickness: 0.0,
+        };
+        let material = Material {
+            rho0: 1000.0,
+            c0: 20.0,
+            gamma: 7.0,
+            nu: 0.0,
+            p_background: 0.0,
+        };
+        State::new(
+            fluid,
+            Boundary::default(),
+            domain,
+            material,
+            Forcing::default(),
+            dx,
+            2.0 * dx,
+        )
+    }
+}

@@ -1,0 +1,459 @@
+//! Weakly compressible δ-SPH, the default model.
+//!
+//! Per step (kick-drift-kick, velocity Verlet, with the density staggered
+//! like the positions so that the acoustic coupling of ρ and v is a true
+//! leapfrog):
+//!
+//! ```text
+//! v ← v + dt/2·a                                 (kick)
+//! x ← x + dt·v                                   (drift; domain applied)
+//! neighbour grid rebuilt, particles reordered by cell
+//! ρ ← ρ + dt·dρ/dt(x, v)                         (continuity pass)
+//! p_i = B((ρ_i/ρ0)^γ − 1) + p_b                  (Tait EOS)
+//! wall pressure, density and ghost velocity      (Adami et al. 2012)
+//! a(x, v, ρ, p)                                  (momentum pass)
+//! v ← v + dt/2·a                                 (kick)
+//! dt ← cfl·min(h/(c0 + |v|max), sqrt(h/|a|max), h²/(2ν))
+//! ```
+//!
+//! Integrating ρ in both kicks instead (with a single evaluation per step)
+//! is a second-order Runge–Kutta for the acoustic waves, which amplifies
+//! them every step: the hydrostatic tank then blows up at cfl = 0.25.
+//!
+//! Fluid–fluid interaction of particle i with neighbour j
+//! (`x_ij = x_i − x_j`, `v_ij = v_i − v_j`, `∇W_ij = ∇_i W(x_ij)`):
+//!
+//! ```text
+//! dρ_i/dt = Σ_j m_j v_ij·∇W_ij + δ·h·c0·Σ_j 2(ρ_ij − ρ^H_ij)(x_ij·∇W_ij)/r_ij² · m_j/ρ_j
+//! a_i = g − Σ_j m_j ((p_i + p_j)/(ρ_i ρ_j) + Π_ij) ∇W_ij
+//!         + Σ_j m_j ν(ρ_i + ρ_j)/(ρ_i ρ_j) · (x_ij·∇W_ij)/(r_ij² + 0.01h²) · v_ij
+//! ```
+//!
+//! - density diffusion: Molteni & Colagrossi (2009), CPC 180, with the
+//!   hydrostatic correction `ρ^H_ij = ρ0·g·x_ij/c0²` of Fourtakas et al.
+//!   (2019), Comput. Fluids 190 (default), or without it;
+//! - artificial viscosity `Π_ij = −α·c0·μ_ij/ρ̄_ij` for `v_ij·x_ij < 0`,
+//!   `μ_ij = h·v_ij·x_ij/(r² + 0.01h²)`: Monaghan (1992), ARA&A 30;
+//! - laminar viscosity: Morris, Fox & Zhu (1997), JCP 136;
+//! - walls: fixed wall particles whose pressure is extrapolated from the
+//!   fluid, `p_w = (Σ_f p_f W_wf + (g − a_w)·Σ_f ρ_f x_wf W_wf)/Σ_f W_wf`,
+//!   density from the inverse EOS, and for no-slip a ghost velocity
+//!   `2v_w − Σ_f v_f W_wf/Σ_f W_wf` in the viscous term: Adami, Hu &
+//!   Adams (2012), JCP 231. Wall-wall pairs do not interact.
+//! - time step limits: Adami et al. (2012) / Morris et al. (1997).
+//!
+//! As a last safety net the drift puts a particle that crossed a tank wall
+//! plane back on it (outward normal velocity removed); each such event is
+//! counted in `State::wall_clamps`, which stays 0 in a healthy run.
+
+use super::{BodyForce, Model, ModelKind};
+use crate::kernel::{Kernel, KernelKind};
+use crate::params::{ParamDecl, ParamSet};
+use crate::world::{Lap, State};
+use crate::{Real, Vec2, par};
+
+/// Parameters of `wcsph`.
+pub static PARAMS: [ParamDecl; 7] = [
+    ParamDecl::choice(
+        "kernel",
+        &["wendland-c2", "cubic-spline"],
+        "smoothing kernel",
+    )
+    .needs_rebuild(),
+    ParamDecl::real(
+        "h_over_dx",
+        "-",
+        1.5,
+        1.0,
+        3.0,
+        "smoothing length h as a multiple of the spacing dx",
+    )
+    .needs_rebuild(),
+    ParamDecl::real(
+        "alpha",
+        "-",
+        0.02,
+        0.0,
+        2.0,
+        "Monaghan artificial viscosity α",
+    ),
+    ParamDecl::real(
+        "delta",
+        "-",
+        0.1,
+        0.0,
+        1.0,
+        "δ-SPH density diffusion coefficient δ",
+    ),
+    ParamDecl::choice(
+        "diffusion",
+        &["fourtakas2019", "molteni2009", "none"],
+        "density diffusion term",
+    ),
+    ParamDecl::choice(
+        "walls",
+        &["no-slip", "free-slip"],
+        "wall condition for the laminar viscous term",
+    ),
+    ParamDecl::real(
+        "cfl",
+        "-",
+        0.25,
+        0.01,
+        1.0,
+        "time step safety factor (acoustic, force; viscous uses cfl/2)",
+    ),
+];
+
+#[derive(Clone, Copy, Debug, Default)]
+struct WallState {
+    p: Real,
+    rho: Real,
+    v_ghost: Vec2,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Coeffs {
+    k: Kernel,
+    h: Real,
+    eta2: Real,
+    c0: Real,
+    rho0: Real,
+    nu: Real,
+    alpha: Real,
+    delta_hc: Real,
+    hydro: Option<Vec2>,
+    no_slip: bool,
+}
+
+/// The δ-SPH model.
+pub struct Wcsph {
+    params: ParamSet,
+    walls: Vec<WallState>,
+    dt_next: Real,
+}
+
+impl Wcsph {
+    /// With parameters from [`PARAMS`].
+    pub fn new(params: ParamSet) -> Self {
+        Wcsph {
+            params,
+            walls: Vec::new(),
+            dt_next: 0.0,
+        }
+    }
+
+    fn kernel_of(&self, s: &State) -> Kernel {
+        let kind =
+            KernelKind::from_name(self.params.choice("kernel")).unwrap_or(KernelKind::WendlandC2);
+        Kernel::new(kind, self.params.real("h_over_dx") * s.dx)
+    }
+
+    fn coeffs(&self, s: &State, t: Real) -> Coeffs {
+        let k = self.kernel_of(s);
+        let h = k.h;
+        let c0 = s.material.c0;
+        let diffusion = self.params.choice("diffusion");
+        let delta = if diffusion == "none" {
+            0.0
+        } else {
+            self.params.real("delta")
+        };
+        Coeffs {
+            k,
+            h,
+            eta2: 0.01 * h * h,
+            c0,
+            rho0: s.material.rho0,
+            nu: s.material.nu,
+            alpha: self.params.real("alpha"),
+            delta_hc: delta * h * c0,
+            hydro: (diffusion == "fourtakas2019").then(|| s.forcing.g_eff(t)),
+            no_slip: self.params.choice("walls") == "no-slip",
+        }
+    }
+
+    /// Tait EOS for every fluid particle.
+    fn eos(s: &mut State) {
+        let mat = &s.material;
+        par::fill(&mut s.fluid.p, |i| mat.pressure(s.fluid.rho[i]));
+    }
+
+    /// Adami et al. (2012) wall pressure, density and ghost velocity:
+    /// `p_w = (Σ_f p_f W_wf + (g − a_w)·Σ_f ρ_f x_wf W_wf)/Σ_f W_wf`.
+    fn wall_pass(&mut self, s: &mut State, t: Real) {
+        let k = self.kernel_of(s);
+        let g = s.forcing.total(t);
+        let (f, b, grid, mat) = (&s.fluid, &s.boundary, &s.grid, &s.material);
+        self.walls.resize(b.len(), WallState::default());
+        par::fill(&mut self.walls, |w| {
+            let (mut sw, mut sp, mut srx, mut sv) = (0.0, 0.0, Vec2::ZERO, Vec2::ZERO);
+            grid.for_each_neighbor(b.x[w], &f.x, |j, x_wf, r2| {
+                let w_wf = k.w(r2.sqrt());
+                sw += w_wf;
+                sp += f.p[j] * w_wf;
+                srx += x_wf * (f.rho[j] * w_wf);
+                sv += f.v[j] * w_wf;
+            });
+            if sw > 0.0 {
+                let p = (sp + g.dot(srx)) / sw;
+                WallState {
+                    p,
+                    rho: mat.density(p),
+                    v_ghost: b.vw[w] * 2.0 - sv / sw,
+                }
+            } else {
+                WallState {
+                    p: mat.p_background,
+                    rho: mat.rho0,
+                    v_ghost: b.vw[w],
+                }
+            }
+        });
+        let b = &mut s.boundary;
+        for (w, st) in self.walls.iter().enumerate() {
+            b.p[w] = st.p;
+            b.rho[w] = st.rho;
+            b.v_ghost[w] = st.v_ghost;
+        }
+    }
+
+    /// Density rate of every fluid particle at time `t` (continuity with
+    /// δ-SPH diffusion against fluid, continuity against walls).
+    fn continuity_pass(&self, s: &mut State, t: Real) {
+        let c = self.coeffs(s, t);
+        let State {
+            fluid,
+            boundary: b,
+            grid,
+            bgrid,
+            ..
+        } = s;
+        let (fx, fv, frho, fm) = (&fluid.x, &fluid.v, &fluid.rho, &fluid.m);
+        par::fill(&mut fluid.drho, |i| {
+            let (xi, vi, rhoi) = (fx[i], fv[i], frho[i]);
+            let mut drho = 0.0;
+            // dρ_i/dt = Σ_j m_j v_ij·∇W_ij
+            //         + δ h c0 Σ_j 2(ρ_i − ρ_j − ρ^H_ij)(x_ij·∇W_ij)/r² m_j/ρ_j
+            grid.for_each_neighbor(xi, fx, |j, x_ij, r2| {
+                if r2 <= 0.0 {
+                    return;
+                }
+                let r = r2.sqrt();
+                let grad_w_ij = x_ij * (c.k.dw(r) / r);
+                let (rhoj, mj) = (frho[j], fm[j]);
+                drho += mj * (vi - fv[j]).dot(grad_w_ij);
+                if c.delta_hc > 0.0 {
+                    let mut rho_ij = rhoi - rhoj;
+                    if let Some(g) = c.hydro {
+                        rho_ij -= c.rho0 * g.dot(x_ij) / (c.c0 * c.c0);
+                    }
+                    drho += c.delta_hc * 2.0 * rho_ij * x_ij.dot(grad_w_ij) / r2 * mj / rhoj;
+                }
+            });
+            // walls: dρ_i/dt += Σ_w m_w (v_i − v_w)·∇W_iw (prescribed v_w)
+            bgrid.for_each_neighbor(xi, &b.x, |w, x_iw, r2| {
+                if r2 <= 0.0 {
+                    return;
+                }
+                let r = r2.sqrt();
+                let grad_w_iw = x_iw * (c.k.dw(r) / r);
+                drho += b.m[w] * (vi - b.vw[w]).dot(grad_w_iw);
+            });
+            drho
+        });
+    }
+
+    /// Acceleration of every fluid particle at time `t`.
+    fn momentum_pass(&self, s: &mut State, t: Real) {
+        let c = self.coeffs(s, t);
+        let body = s.forcing.total(t);
+        let State {
+            fluid,
+            boundary: b,
+            grid,
+            bgrid,
+            ..
+        } = s;
+        let (fx, fv, frho, fp, fm) = (&fluid.x, &fluid.v, &fluid.rho, &fluid.p, &fluid.m);
+        par::fill(&mut fluid.a, |i| {
+            let (xi, vi, rhoi, pi) = (fx[i], fv[i], frho[i], fp[i]);
+            let mut a = body;
+            // a_i = g − Σ_j m_j ((p_i + p_j)/(ρ_i ρ_j) + Π_ij) ∇W_ij
+            //         + Σ_j m_j ν(ρ_i + ρ_j)/(ρ_i ρ_j) (x_ij·∇W_ij)/(r² + η²) v_ij
+            grid.for_each_neighbor(xi, fx, |j, x_ij, r2| {
+                if r2 <= 0.0 {
+                    return;
+                }
+                let r = r2.sqrt();
+                let grad_w_ij = x_ij * (c.k.dw(r) / r);
+                let (rhoj, mj) = (frho[j], fm[j]);
+                let v_ij = vi - fv[j];
+                let mut coef = (pi + fp[j]) / (rhoi * rhoj);
+                let vr = v_ij.dot(x_ij);
+                if vr < 0.0 && c.alpha > 0.0 {
+                    let mu_ij = c.h * vr / (r2 + c.eta2);
+                    coef -= c.alpha * c.c0 * mu_ij / (0.5 * (rhoi + rhoj));
+                }
+                a -= grad_w_ij * (mj * coef);
+                if c.nu > 0.0 {
+                    let xg = x_ij.dot(grad_w_ij);
+                    a += v_ij * (mj * c.nu * (rhoi + rhoj) / (rhoi * rhoj) * xg / (r2 + c.eta2));
+                }
+            });
+            // Wall neighbours w: the same with the extrapolated p_w, ρ_w,
+            // the prescribed wall velocity in Π and the ghost velocity in
+            // the no-slip laminar term.
+            bgrid.for_each_neighbor(xi, &b.x, |w, x_iw, r2| {
+                if r2 <= 0.0 {
+                    return;
+                }
+                let r = r2.sqrt();
+                let grad_w_iw = x_iw * (c.k.dw(r) / r);
+                let (rhow, mw) = (b.rho[w], b.m[w]);
+                let v_iw = vi - b.vw[w];
+                let mut coef = (pi + b.p[w]) / (rhoi * rhow);
+                let vr = v_iw.dot(x_iw);
+                if vr < 0.0 && c.alpha > 0.0 {
+                    let mu_iw = c.h * vr / (r2 + c.eta2);
+                    coef -= c.alpha * c.c0 * mu_iw / (0.5 * (rhoi + rhow));
+                }
+                a -= grad_w_iw * (mw * coef);
+                if c.nu > 0.0 && c.no_slip {
+                    let v_ig = vi - b.v_ghost[w];
+                    let xg = x_iw.dot(grad_w_iw);
+                    a += v_ig * (mw * c.nu * (rhoi + rhow) / (rhoi * rhow) * xg / (r2 + c.eta2));
+                }
+            });
+            a
+        });
+    }
+
+    /// At the current positions: continuity (and, with `dt`, the density
+    /// update `ρ += dt·dρ/dt`), EOS, walls, momentum.
+    fn evaluate(&mut self, s: &mut State, t: Real, dt: Real, lap: &mut Lap) {
+        s.rebuild_fluid_grid();
+        lap.lap(&mut s.timers.neighbors);
+        self.continuity_pass(s, t);
+        {
+            let f = &mut s.fluid;
+            for i in 0..f.len() {
+                f.rho[i] += dt * f.drho[i];
+            }
+        }
+        Self::eos(s);
+        self.wall_pass(s, t);
+        lap.lap(&mut s.timers.density);
+        self.momentum_pass(s, t);
+        lap.lap(&mut s.timers.forces);
+    }
+
+    fn next_dt(&self, s: &State) -> Real {
+        let h = self.kernel_of(s).h;
+        let cfl = self.params.real("cfl");
+        let f = &s.fluid;
+        let vmax = par::max_of(f.len(), |i| f.v[i].length());
+        let amax = par::max_of(f.len(), |i| f.a[i].length());
+        let mut dt = cfl * h / (s.material.c0 + vmax);
+        if amax > 0.0 {
+            dt = dt.min(cfl * (h / amax).sqrt());
+        }
+        if s.material.nu > 0.0 {
+            dt = dt.min(0.5 * cfl * h * h / s.material.nu);
+        }
+        dt
+    }
+}
+
+impl Model for Wcsph {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Wcsph
+    }
+    fn params(&self) -> &ParamSet {
+        &self.params
+    }
+    fn params_mut(&mut self) -> &mut ParamSet {
+        &mut self.params
+    }
+    fn radius(&self, s: &State) -> Real {
+        self.kernel_of(s).support()
+    }
+    fn kernel(&self, s: &State) -> Option<Kernel> {
+        Some(self.kernel_of(s))
+    }
+    fn init(&mut self, s: &mut State) {
+        let mut lap = Lap::start();
+        let t = s.time;
+        self.evaluate(s, t, 0.0, &mut lap);
+        self.dt_next = self.next_dt(s);
+        s.dt = self.dt_next;
+    }
+    fn step(&mut self, s: &mut State, dt_max: Real) -> Real {
+        let mut lap = Lap::start();
+        let dt = self.dt_next.min(dt_max);
+        let half = 0.5 * dt;
+        {
+            let f = &mut s.fluid;
+            for i in 0..f.len() {
+                f.v[i] += f.a[i] * half;
+                f.x[i] += f.v[i] * dt;
+            }
+        }
+        s.apply_domain(Some((0.0, 1.0)), 0.0);
+        lap.lap(&mut s.timers.integrate);
+        let t1 = s.time + dt;
+        self.evaluate(s, t1, dt, &mut lap);
+        {
+            let f = &mut s.fluid;
+            for i in 0..f.len() {
+                f.v[i] += f.a[i] * half;
+            }
+        }
+        self.dt_next = self.next_dt(s);
+        lap.lap(&mut s.timers.integrate);
+        dt
+    }
+    fn stored_energy(&self, s: &State) -> Real {
+        let mat = &s.material;
+        s.fluid
+            .rho
+            .iter()
+            .zip(&s.fluid.m)
+            .map(|(&r, &m)| m * mat.elastic_energy(r))
+            .sum()
+    }
+    /// Force of the fluid on a body: minus the force its wall particles exert
+    /// on the fluid, pressure and viscous parts apart.
+    fn body_force(&self, s: &State, body: u16) -> Option<BodyForce> {
+        let c = self.coeffs(s, s.time);
+        let (f, b) = (&s.fluid, &s.boundary);
+        let mut out = BodyForce::default();
+        for w in (0..b.len()).filter(|&w| b.body[w] == body) {
+            s.grid.for_each_neighbor(b.x[w], &f.x, |i, x_wi, r2| {
+                if r2 <= 0.0 {
+                    return;
+                }
+                let r = r2.sqrt();
+                let x_iw = -x_wi;
+                let grad_w_iw = x_iw * (c.k.dw(r) / r);
+                let (rhoi, rhow, mi, mw) = (f.rho[i], b.rho[w], f.m[i], b.m[w]);
+                // force on fluid i from w, pressure part: −m_i m_w (p_i + p_w)/(ρ_i ρ_w) ∇W_iw
+                out.pressure += grad_w_iw * (mi * mw * (f.p[i] + b.p[w]) / (rhoi * rhow));
+                let v_iw = f.v[i] - b.vw[w];
+                let vr = v_iw.dot(x_iw);
+                if vr < 0.0 && c.alpha > 0.0 {
+                    let mu_iw = c.h * vr / (r2 + c.eta2);
+                    let pi_iw = -c.alpha * c.c0 * mu_iw / (0.5 * (rhoi + rhow));
+                    out.viscous += grad_w_iw * (mi * mw * pi_iw);
+                }
+                if c.nu > 0.0 && c.no_slip {
+                    let v_ig = f.v[i] - b.v_ghost[w];
+                    let xg = x_iw.dot(grad_w_iw);
+                    out.viscous -= v_ig
+                        * (mi * mw * c.nu * (rhoi + rhow) / (rhoi * rhow) * xg / (r2 + c.eta2));
+                }
+            });
+        }
+        Some(out)
+    }
+}

@@ -1,0 +1,318 @@
+//! Uniform-grid neighbour search.
+//!
+//! The grid covers a fixed rectangle (the domain plus a margin) with square
+//! cells of side ≥ the search radius, so every neighbour of a particle lies
+//! in the 3×3 block of cells around it. [`Grid::rebuild`] is a counting sort
+//! in O(n): count particles per cell, prefix-sum into `cell_start`, then
+//! scatter particle indices into `order` (stable: within a cell particles
+//! keep their index order, which keeps the result deterministic).
+//!
+//! Particles outside the rectangle are clamped into the border cells.
+//! Clamping is 1-Lipschitz on cell indices, so two particles closer than a
+//! cell still land in adjacent cells and no neighbour is missed; a far-away
+//! particle merely costs extra distance checks. Non-finite positions are
+//! clamped too and never panic (the health checks report them).
+//!
+//! Along x the grid can be periodic: then it has an integer number of cells
+//! across the period and distances use the minimum image.
+
+use crate::{Real, Vec2};
+
+/// A dense uniform grid over a rectangle, with particle indices sorted by cell.
+#[derive(Clone, Debug)]
+pub struct Grid {
+    origin: Vec2,
+    cell_x: Real,
+    cell_y: Real,
+    nx: usize,
+    ny: usize,
+    radius: Real,
+    period_x: Option<Real>,
+    cell_start: Vec<u32>,
+    cell_of: Vec<u32>,
+    order: Vec<u32>,
+}
+
+impl Grid {
+    /// A grid covering `[min, max]` (m) for a search radius `radius` (m).
+    /// With `period_x = Some(L)`, x is periodic over `[min.x, min.x + L)`.
+    pub fn new(min: Vec2, max: Vec2, radius: Real, period_x: Option<Real>) -> Self {
+        let ext = (max - min).max(Vec2::splat(radius));
+        let (nx, cell_x) = match period_x {
+            Some(l) => {
+                let nx = ((l / radius).floor() as usize).max(1);
+                (nx, l / nx as Real)
+            }
+            None => {
+                let nx = ((ext.x / radius).ceil() as usize).max(1);
+                (nx, radius)
+            }
+        };
+        let ny = ((ext.y / radius).ceil() as usize).max(1);
+        Grid {
+            origin: min,
+            cell_x,
+            cell_y: radius,
+            nx,
+            ny,
+            radius,
+            period_x,
+            cell_start: vec![0; nx * ny + 1],
+            cell_of: Vec::new(),
+            order: Vec::new(),
+        }
+    }
+
+    /// Number of cells along x and y.
+    pub fn dims(&self) -> (usize, usize) {
+        (self.nx, self.ny)
+    }
+
+    /// Search radius (m).
+    pub fn radius(&self) -> Real {
+        self.radius
+    }
+
+    /// The periodic length along x, if any.
+    pub fn period_x(&self) -> Option<Real> {
+        self.period_x
+    }
+
+    #[inline]
+    fn cell_coords(&self, p: Vec2) -> (usize, usize) {
+        let fx = ((p.x - self.origin.x) / self.cell_x).floor();
+        let fy = ((p.y - self.origin.y) / self.cell_y).floor();
+        // `as` saturates and maps NaN to 0, so this never panics.
+        let cx = match self.period_x {
+            Some(_) => (fx as i64).rem_euclid(self.nx as i64) as usize,
+            None => (fx as i64).clamp(0, self.nx as i64 - 1) as usize,
+        };
+        let cy = (fy as i64).clamp(0, self.ny as i64 - 1) as usize;
+        (cx, cy)
+    }
+
+    /// Sort the points into cells (counting sort, O(n + cells)).
+    pub fn rebuild(&mut self, x: &[Vec2]) {
+        let ncell = self.nx * self.ny;
+        self.cell_start.clear();
+        self.cell_start.resize(ncell + 1, 0);
+        self.cell_of.clear();
+        self.cell_of.reserve(x.len());
+        for p in x {
+            let (cx, cy) = self.cell_coords(*p);
+            let c = cy * self.nx + cx;
+            self.cell_of.push(c as u32);
+            self.cell_start[c + 1] += 1;
+        }
+        for c in 0..ncell {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.order.clear();
+        self.order.resize(x.len(), 0);
+        // Scatter using a running cursor per cell: reuse the counts by
+        // walking forward from each cell's start.
+        let mut cursor: Vec<u32> = self.cell_start[..ncell].to_vec();
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            let k = &mut cursor[c as usize];
+            self.order[*k as usize] = i as u32;
+            *k += 1;
+        }
+    }
+
+    /// The permutation of the last rebuild: `order()[k]` is the index of the
+    /// k-th particle in cell order.
+    pub fn order(&self) -> &[u32] {
+        &self.order
+    }
+
+    /// Tell the grid that the caller has permuted its arrays by [`Grid::order`],
+    /// so that sorted position `k` is now particle `k`.
+    pub fn mark_sorted(&mut self) {
+        for (k, o) in self.order.iter_mut().enumerate() {
+            *o = k as u32;
+        }
+        // cell_of is indexed by particle: after the permutation it is sorted.
+        self.cell_of.sort_unstable();
+    }
+
+    /// `x_i − x_j`, using the minimum image along a periodic x.
+    #[inline]
+    pub fn delta(&self, xi: Vec2, xj: Vec2) -> Vec2 {
+        let mut d = xi - xj;
+        if let Some(l) = self.period_x {
+            if d.x > 0.5 * l {
+                d.x -= l;
+            } else if d.x < -0.5 * l {
+                d.x += l;
+            }
+        }
+        d
+    }
+
+    /// Call `f(j, x_ij, r²)` for every indexed point `j` with `r = |x_i − x_j|`
+    /// strictly below the search radius, including `j = i` itself when `xi`
+    /// is one of the points. `points` are the positions the grid was built on.
+    /// Visits cells row by row and, in a cell, in sorted order: deterministic.
+    #[inline]
+    pub fn for_each_neighbor(
+        &self,
+        xi: Vec2,
+        points: &[Vec2],
+        mut f: impl FnMut(usize, Vec2, Real),
+    ) {
+        let r2max = self.radius * self.radius;
+        let (cx, cy) = self.cell_coords(xi);
+        let y0 = cy.saturating_sub(1);
+        let y1 = (cy + 1).min(self.ny - 1);
+        let mut visit = |c0: usize, c1: usize| {
+            let s = self.cell_start[c0] as usize;
+            let e = self.cell_start[c1] as usize;
+            for &j in &self.order[s..e] {
+                let j = j as usize;
+                let x_ij = self.delta(xi, points[j]);
+                let r2 = x_ij.length_squared();
+                if r2 < r2max {
+                    f(j, x_ij, r2);
+                }
+            }
+        };
+        for row in y0..=y1 {
+            let base = row * self.nx;
+            match self.period_x {
+                None => {
+                    let x0 = cx.saturating_sub(1);
+                    let x1 = (cx + 1).min(self.nx - 1);
+                    visit(base + x0, base + x1 + 1);
+                }
+                Some(_) => {
+                    if self.nx < 3 {
+                        visit(base, base + self.nx);
+                    } else {
+                        let left = (cx + self.nx - 1) % self.nx;
+                        let right = (cx + 1) % self.nx;
+                        if left < right {
+                            visit(base + left, base + right + 1);
+                        } else {
+                            // wraps around: [left, nx) and [0, right]
+                            visit(base + left, base + self.nx);
+                            visit(base, base + right + 1);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Brute-force O(n²) reference: indices `j` with `|x_i − x_j| < radius`
+/// (minimum image along x when `period_x` is set), in increasing order.
+pub fn brute_force_neighbors(
+    xi: Vec2,
+    points: &[Vec2],
+    radius: Real,
+    period_x: Option<Real>,
+) -> Vec<usize> {
+    let mut out = Vec::new();
+    for (j, &xj) in points.iter().enumerate() {
+        let mut d = xi - xj;
+        if let Some(l) = period_x {
+            if d.x > 0.5 * l {
+                d.x -= l;
+            } else if d.x < -0.5 * l {
+                d.x += l;
+            }
+        }
+        if d.length_squared() < radius * radius {
+            out.push(j);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn grid_sets(grid: &Grid, pts: &[Vec2]) -> Vec<Vec<usize>> {
+        pts.iter()
+            .map(|&p| {
+                let mut v = Vec::new();
+                grid.for_each_neighbor(p, pts, |j, _, _| v.push(j));
+                v.sort_unstable();
+                v
+            })
+            .collect()
+    }
+
+    proptest! {
+        /// The grid returns exactly the brute-force neighbour sets, for
+        /// random points spread beyond the gridded rectangle (outside the tank).
+        #[test]
+        fn grid_equals_brute_force(
+            pts in prop::collection::vec((-1.5f64..3.5, -1.0f64..2.5), 1..300),
+            radius in 0.05f64..0.8,
+        ) {
+            let pts: Vec<Vec2> = pts.into_iter().map(|(a, b)| Vec2::new(a, b)).collect();
+            let mut grid = Grid::new(Vec2::ZERO, Vec2::new(2.0, 1.5), radius, None);
+            grid.rebuild(&pts);
+            let sets = grid_sets(&grid, &pts);
+            for (i, s) in sets.iter().enumerate() {
+                prop_assert_eq!(s, &brute_force_neighbors(pts[i], &pts, radius, None));
+            }
+        }
+
+        /// Same with a periodic x direction (points inside the period).
+        #[test]
+        fn periodic_grid_equals_brute_force(
+            pts in prop::collection::vec((0.0f64..2.0, -0.5f64..1.5), 1..300),
+            radius in 0.05f64..0.6,
+        ) {
+            let pts: Vec<Vec2> = pts.into_iter().map(|(a, b)| Vec2::new(a, b)).collect();
+            let mut grid = Grid::new(Vec2::ZERO, Vec2::new(2.0, 1.0), radius, Some(2.0));
+            grid.rebuild(&pts);
+            let sets = grid_sets(&grid, &pts);
+            for (i, s) in sets.iter().enumerate() {
+                prop_assert_eq!(s, &brute_force_neighbors(pts[i], &pts, radius, Some(2.0)));
+            }
+        }
+    }
+
+    /// After permuting the points by `order` and `mark_sorted`, the sets are
+    /// the same (renumbered), and cells hold contiguous particles.
+    #[test]
+    fn reorder_keeps_sets() {
+        let pts: Vec<Vec2> = (0..500)
+            .map(|i| {
+                let t = i as Real * 0.618_033_988_75;
+                Vec2::new(t.fract() * 2.0, (t * 0.37).fract())
+            })
+            .collect();
+        let mut grid = Grid::new(Vec2::ZERO, Vec2::new(2.0, 1.0), 0.1, None);
+        grid.rebuild(&pts);
+        let order: Vec<usize> = grid.order().iter().map(|&k| k as usize).collect();
+        let sorted: Vec<Vec2> = order.iter().map(|&k| pts[k]).collect();
+        grid.mark_sorted();
+        for (k, &p) in sorted.iter().enumerate() {
+            let mut a = Vec::new();
+            grid.for_each_neighbor(p, &sorted, |j, _, _| a.push(order[j]));
+            a.sort_unstable();
+            assert_eq!(a, brute_force_neighbors(pts[order[k]], &pts, 0.1, None));
+        }
+    }
+
+    /// NaN and infinite positions do not panic.
+    #[test]
+    fn non_finite_positions_do_not_panic() {
+        let pts = vec![
+            Vec2::new(Real::NAN, 0.0),
+            Vec2::new(Real::INFINITY, -Real::INFINITY),
+            Vec2::new(0.5, 0.5),
+        ];
+        let mut grid = Grid::new(Vec2::ZERO, Vec2::ONE, 0.2, None);
+        grid.rebuild(&pts);
+        let mut n = 0;
+        grid.for_each_neighbor(pts[2], &pts, |_, _, _| n += 1);
+        assert_eq!(n, 1);
+    }
+}

@@ -1,0 +1,156 @@
+//! Struct-of-arrays particle storage.
+
+use crate::{Real, Vec2};
+
+/// Fluid particles, one entry per particle in each array.
+#[derive(Clone, Debug, Default)]
+pub struct Fluid {
+    /// Position (m).
+    pub x: Vec<Vec2>,
+    /// Velocity (m/s).
+    pub v: Vec<Vec2>,
+    /// Acceleration from the last force evaluation (m/s²).
+    pub a: Vec<Vec2>,
+    /// Density (kg/m³; per unit depth in 2D: kg/m²·m⁻¹ is written kg/m³).
+    pub rho: Vec<Real>,
+    /// Density rate dρ/dt from the last evaluation (kg/m³/s).
+    pub drho: Vec<Real>,
+    /// Pressure (Pa).
+    pub p: Vec<Real>,
+    /// Mass (kg per metre of depth).
+    pub m: Vec<Real>,
+    /// Stable identity: index at creation, kept through reordering.
+    pub id: Vec<u32>,
+    /// Position at creation (m): the dye colour field.
+    pub x0: Vec<Vec2>,
+    next_id: u32,
+}
+
+impl Fluid {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    /// True when there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Append a particle at rest state `rho`, mass `m`.
+    pub fn push(&mut self, x: Vec2, v: Vec2, m: Real, rho: Real) {
+        let id = self.next_id;
+        self.next_id += 1;
+        self.x.push(x);
+        self.v.push(v);
+        self.a.push(Vec2::ZERO);
+        self.rho.push(rho);
+        self.drho.push(0.0);
+        self.p.push(0.0);
+        self.m.push(m);
+        self.id.push(id);
+        self.x0.push(x);
+    }
+
+    /// Reorder every array so that new index `k` holds old particle `order[k]`.
+    pub fn permute(&mut self, order: &[u32], scratch: &mut PermuteScratch) {
+        fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32], tmp: &mut Vec<T>) {
+            tmp.clear();
+            tmp.extend(order.iter().map(|&k| v[k as usize]));
+            std::mem::swap(v, tmp);
+        }
+        apply(&mut self.x, order, &mut scratch.v2);
+        apply(&mut self.v, order, &mut scratch.v2);
+        apply(&mut self.a, order, &mut scratch.v2);
+        apply(&mut self.x0, order, &mut scratch.v2);
+        apply(&mut self.rho, order, &mut scratch.r);
+        apply(&mut self.drho, order, &mut scratch.r);
+        apply(&mut self.p, order, &mut scratch.r);
+        apply(&mut self.m, order, &mut scratch.r);
+        apply(&mut self.id, order, &mut scratch.u);
+    }
+
+    /// Keep only particles where `keep[i]` is true (one mask for every array).
+    pub fn retain(&mut self, keep: &[bool]) {
+        fn apply<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = 0;
+            v.retain(|_| {
+                let r = keep[k];
+                k += 1;
+                r
+            });
+        }
+        apply(&mut self.x, keep);
+        apply(&mut self.v, keep);
+        apply(&mut self.a, keep);
+        apply(&mut self.x0, keep);
+        apply(&mut self.rho, keep);
+        apply(&mut self.drho, keep);
+        apply(&mut self.p, keep);
+        apply(&mut self.m, keep);
+        apply(&mut self.id, keep);
+    }
+}
+
+/// Reusable buffers for [`Fluid::permute`], so that reordering allocates
+/// nothing once warmed up.
+#[derive(Clone, Debug, Default)]
+pub struct PermuteScratch {
+    v2: Vec<Vec2>,
+    r: Vec<Real>,
+    u: Vec<u32>,
+}
+
+/// Boundary (wall and obstacle) particles of the Adami et al. (2012) wall
+/// model. Positions are fixed in the tank frame.
+#[derive(Clone, Debug, Default)]
+pub struct Boundary {
+    /// Position (m).
+    pub x: Vec<Vec2>,
+    /// Prescribed wall velocity (m/s), e.g. a moving lid.
+    pub vw: Vec<Vec2>,
+    /// Extrapolated pressure (Pa).
+    pub p: Vec<Real>,
+    /// Density from the extrapolated pressure (kg/m³).
+    pub rho: Vec<Real>,
+    /// Ghost velocity `2·v_w − ṽ` for the no-slip viscous term (m/s).
+    pub v_ghost: Vec<Vec2>,
+    /// Mass (kg per metre of depth).
+    pub m: Vec<Real>,
+    /// 0 for the tank walls, k ≥ 1 for the k-th obstacle.
+    pub body: Vec<u16>,
+}
+
+impl Boundary {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    /// True when there are none.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+    /// Append a boundary particle of `body` with wall velocity `vw`.
+    pub fn push(&mut self, x: Vec2, vw: Vec2, m: Real, rho0: Real, body: u16) {
+        self.x.push(x);
+        self.vw.push(vw);
+        self.p.push(0.0);
+        self.rho.push(rho0);
+        self.v_ghost.push(vw);
+        self.m.push(m);
+        self.body.push(body);
+    }
+    /// Reorder by `order` (new index k holds old `order[k]`).
+    pub fn permute(&mut self, order: &[u32]) {
+        fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+            let t: Vec<T> = order.iter().map(|&k| v[k as usize]).collect();
+            *v = t;
+        }
+        apply(&mut self.x, order);
+        apply(&mut self.vw, order);
+        apply(&mut self.p, order);
+        apply(&mut self.rho, order);
+        apply(&mut self.v_ghost, order);
+        apply(&mut self.m, order);
+        apply(&mut self.body, order);
+    }
+}

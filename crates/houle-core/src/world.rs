@@ -1,0 +1,420 @@
+//! The simulation state and [`World::step`].
+//!
+//! One step, whatever the model:
+//! 1. the model advances the particles by one time step with its own
+//!    integrator and passes (neighbour rebuild, density, forces, …), calling
+//!    [`State::apply_domain`] after each drift: periodic wrap, removal of
+//!    particles drained through an opening (counted), wall clamping;
+//! 2. cheap health checks: any non-finite position, velocity or density, or a
+//!    particle outside the walls, stops the run with a [`StepError`] that
+//!    names the step, time, particle, field and value.
+//!
+//! The simulation runs in the tank's frame: a prescribed tank acceleration
+//! `a(t)` enters as the fictitious body force `−a(t)`.
+
+use crate::domain::{Domain, Placement, Side, TankMotion};
+use crate::model::Model;
+use crate::neighbors::Grid;
+use crate::particles::{Boundary, Fluid, PermuteScratch};
+use crate::{Real, Vec2};
+use std::time::Instant;
+
+/// Material constants of the fluid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// Rest density ρ0 (kg/m³). Default 1000.
+    pub rho0: Real,
+    /// Numerical speed of sound c0 (m/s) of the Tait equation of state.
+    pub c0: Real,
+    /// Tait exponent γ (-). Default 7.
+    pub gamma: Real,
+    /// Kinematic viscosity ν (m²/s). Default 0 (artificial viscosity only).
+    pub nu: Real,
+    /// Background pressure added to the equation of state (Pa). Default 0;
+    /// used in flows without a free surface against tensile instability.
+    pub p_background: Real,
+}
+
+impl Material {
+    /// Tait stiffness `B = ρ0·c0²/γ` (Pa).
+    #[inline]
+    pub fn b(&self) -> Real {
+        self.rho0 * self.c0 * self.c0 / self.gamma
+    }
+    /// Tait equation of state `p = B·((ρ/ρ0)^γ − 1) + p_b` (Pa).
+    #[inline]
+    pub fn pressure(&self, rho: Real) -> Real {
+        let r = rho / self.rho0;
+        let rg = if self.gamma == 7.0 {
+            r.powi(7)
+        } else {
+            r.powf(self.gamma)
+        };
+        self.b() * (rg - 1.0) + self.p_background
+    }
+    /// Inverse of [`Material::pressure`] (kg/m³).
+    #[inline]
+    pub fn density(&self, p: Real) -> Real {
+        let s = ((p - self.p_background) / self.b() + 1.0).max(1e-6);
+        self.rho0 * s.powf(1.0 / self.gamma)
+    }
+    /// Elastic energy per unit mass, `e(ρ) = ∫_{ρ0}^{ρ} p/ρ'² dρ'` (J/kg):
+    /// the work of compression, so that kinetic + potential + `Σ m·e` is the
+    /// total energy of the weakly compressible fluid.
+    pub fn elastic_energy(&self, rho: Real) -> Real {
+        let g = self.gamma;
+        let b = self.b();
+        let r0 = self.rho0;
+        b / r0 * ((rho / r0).powf(g - 1.0) - 1.0) / (g - 1.0)
+            + (b - self.p_background) * (1.0 / rho - 1.0 / r0)
+    }
+}
+
+/// Body forces acting on the fluid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Forcing {
+    /// Gravity (m/s²). Default (0, −9.81).
+    pub gravity: Vec2,
+    /// Extra body acceleration, e.g. the driving force of a Poiseuille flow (m/s²).
+    pub body: Vec2,
+    /// Prescribed tank motion.
+    pub motion: TankMotion,
+    /// Tank acceleration applied by hand (the sandbox's shake tool), m/s².
+    pub shake: Vec2,
+}
+
+impl Default for Forcing {
+    fn default() -> Self {
+        Forcing {
+            gravity: Vec2::new(0.0, -9.81),
+            body: Vec2::ZERO,
+            motion: TankMotion::None,
+            shake: Vec2::ZERO,
+        }
+    }
+}
+
+impl Forcing {
+    /// Effective gravity in the tank frame at time `t`: `g − a_tank(t)` (m/s²).
+    #[inline]
+    pub fn g_eff(&self, t: Real) -> Vec2 {
+        self.gravity - Vec2::new(self.motion.accel(t), 0.0) - self.shake
+    }
+    /// Total body acceleration on the fluid: `g_eff + body` (m/s²).
+    #[inline]
+    pub fn total(&self, t: Real) -> Vec2 {
+        self.g_eff(t) + self.body
+    }
+}
+
+/// Accumulated wall-clock time per stage, seconds.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StageTimes {
+    /// Neighbour-grid rebuild and particle reordering.
+    pub neighbors: f64,
+    /// Density (summation or wall extrapolation) and equation of state.
+    pub density: f64,
+    /// Force (and density-rate) pass.
+    pub forces: f64,
+    /// Integration, domain and health checks.
+    pub integrate: f64,
+}
+
+impl StageTimes {
+    /// Sum of all stages (s).
+    pub fn total(&self) -> f64 {
+        self.neighbors + self.density + self.forces + self.integrate
+    }
+}
+
+/// A stopwatch that adds into one [`StageTimes`] field.
+pub(crate) struct Lap(Instant);
+impl Lap {
+    pub(crate) fn start() -> Self {
+        Lap(Instant::now())
+    }
+    pub(crate) fn lap(&mut self, into: &mut f64) {
+        let now = Instant::now();
+        *into += (now - self.0).as_secs_f64();
+        self.0 = now;
+    }
+}
+
+/// Particles removed through openings.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Outflow {
+    /// Number removed so far.
+    pub count: u64,
+    /// Mass removed so far (kg per metre of depth).
+    pub mass: Real,
+}
+
+/// Why a step was refused: the run has gone unstable.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("unstable at step {step}, t = {time:.6} s: particle {particle} {field} = {value}")]
+pub struct StepError {
+    /// Step number.
+    pub step: u64,
+    /// Simulated time (s).
+    pub time: Real,
+    /// Particle id.
+    pub particle: u32,
+    /// Which field went bad ("position", "velocity", "density", "escaped").
+    pub field: &'static str,
+    /// The offending value, as text.
+    pub value: String,
+}
+
+/// Everything but the model: particles, domain, forcing, grids, counters.
+#[derive(Clone, Debug)]
+pub struct State {
+    /// Fluid particles (reordered by cell as the run goes).
+    pub fluid: Fluid,
+    /// Wall and obstacle particles.
+    pub boundary: Boundary,
+    /// The tank.
+    pub domain: Domain,
+    /// Fluid constants.
+    pub material: Material,
+    /// Body forces.
+    pub forcing: Forcing,
+    /// Initial particle spacing dx (m).
+    pub dx: Real,
+    /// Simulated time (s).
+    pub time: Real,
+    /// Steps taken.
+    pub steps: u64,
+    /// Last time step (s).
+    pub dt: Real,
+    /// Outflow through openings.
+    pub outflow: Outflow,
+    /// Times fluid particles were put back at a tank wall plane.
+    pub wall_clamps: u64,
+    /// Wall-clock time per stage.
+    pub timers: StageTimes,
+    /// Neighbour grid over the fluid.
+    pub grid: Grid,
+    /// Neighbour grid over the boundary particles (static).
+    pub bgrid: Grid,
+    permute: PermuteScratch,
+    keep: Vec<bool>,
+}
+
+impl State {
+    /// Assemble a state. Grids are sized for a search radius `radius` (m).
+    pub fn new(
+        fluid: Fluid,
+        boundary: Boundary,
+        domain: Domain,
+        material: Material,
+        forcing: Forcing,
+        dx: Real,
+        radius: Real,
+    ) -> Self {
+        let (gmin, gmax) = Self::grid_box(&domain, radius);
+        let grid = Grid::new(gmin, gmax, radius, domain.period_x());
+        let bgrid = grid.clone();
+        let mut s = State {
+            fluid,
+            boundary,
+            domain,
+            material,
+            forcing,
+            dx,
+            time: 0.0,
+            steps: 0,
+            dt: 0.0,
+            outflow: Outflow::default(),
+            wall_clamps: 0,
+            timers: StageTimes::default(),
+            grid,
+            bgrid,
+            permute: PermuteScratch::default(),
+            keep: Vec::new(),
+        };
+        s.set_radius(radius);
+        s
+    }
+
+    fn grid_box(domain: &Domain, radius: Real) -> (Vec2, Vec2) {
+        let m = domain.wall_thickness + radius;
+        let mut gmin = domain.min - Vec2::splat(m);
+        let mut gmax = domain.max + Vec2::splat(m);
+        if domain.periodic_x {
+            gmin.x = domain.min.x;
+            gmax.x = domain.max.x;
+        }
+        (gmin, gmax)
+    }
+
+    /// Resize both grids for a new search radius (m) and sort the boundary.
+    pub fn set_radius(&mut self, radius: Real) {
+        let (gmin, gmax) = Self::grid_box(&self.domain, radius);
+        self.grid = Grid::new(gmin, gmax, radius, self.domain.period_x());
+        self.bgrid = self.grid.clone();
+        self.bgrid.rebuild(&self.boundary.x);
+        let order = self.bgrid.order().to_vec();
+        self.boundary.permute(&order);
+        self.bgrid.mark_sorted();
+        self.grid.rebuild(&self.fluid.x);
+    }
+
+    /// Rebuild the fluid grid and reorder the fluid arrays by cell.
+    pub fn rebuild_fluid_grid(&mut self) {
+        self.grid.rebuild(&self.fluid.x);
+        let Self {
+            grid,
+            fluid,
+            permute,
+            ..
+        } = self;
+        fluid.permute(grid.order(), permute);
+        grid.mark_sorted();
+    }
+
+    /// Apply the domain after a drift: wrap periodic x, remove particles that
+    /// drained through an opening, and (when `clamp = Some((α_n, α_t))`) put
+    /// particles closer than `inset` (m) to a tank wall plane back at that
+    /// distance, with normal velocity `α_n·|v_n|` pointing inward and
+    /// tangential velocity scaled by `α_t`. The seed's bounce is
+    /// `(α, α)`; the safety net of the wall-particle model is `(0, 1)`.
+    pub fn apply_domain(&mut self, clamp: Option<(Real, Real)>, inset: Real) {
+        let d = &self.domain;
+        let n = self.fluid.len();
+        let mut drained = false;
+        self.keep.clear();
+        self.keep.resize(n, true);
+        for i in 0..n {
+            let mut x = d.wrap(self.fluid.x[i]);
+            match d.placement(x, 0.0) {
+                Placement::Drained => {
+                    self.keep[i] = false;
+                    drained = true;
+                    self.outflow.count += 1;
+                    self.outflow.mass += self.fluid.m[i];
+                }
+                Placement::Escaped | Placement::Inside if clamp.is_some() => {
+                    let (an, at) = clamp.unwrap_or((0.0, 1.0));
+                    let v = &mut self.fluid.v[i];
+                    let lo = d.min + Vec2::splat(inset);
+                    let hi = d.max - Vec2::splat(inset);
+                    let mut hit = false;
+                    if !d.periodic_x {
+                        if x.x < lo.x && !d.is_open(Side::Left, x.y) {
+                            x.x = lo.x;
+                            v.x = an * v.x.abs();
+                            v.y *= at;
+                            hit = true;
+                        } else if x.x > hi.x && !d.is_open(Side::Right, x.y) {
+                            x.x = hi.x;
+                            v.x = -an * v.x.abs();
+                            v.y *= at;
+                            hit = true;
+                        }
+                    }
+                    if x.y < lo.y && !d.is_open(Side::Bottom, x.x) {
+                        x.y = lo.y;
+                        v.y = an * v.y.abs();
+                        v.x *= at;
+                        hit = true;
+                    } else if d.closed_top && x.y > hi.y && !d.is_open(Side::Top, x.x) {
+                        x.y = hi.y;
+                        v.y = -an * v.y.abs();
+                        v.x *= at;
+                        hit = true;
+                    }
+                    if hit {
+                        self.wall_clamps += 1;
+                    }
+                }
+                _ => {}
+            }
+            self.fluid.x[i] = x;
+        }
+        if drained {
+            self.fluid.retain(&self.keep);
+        }
+    }
+
+    /// Health check: first non-finite field or escaped particle.
+    pub fn check(&self) -> Result<(), StepError> {
+        let tol = self.domain.wall_thickness.max(self.dx);
+        let f = &self.fluid;
+        for i in 0..f.len() {
+            let bad = if !f.x[i].is_finite() {
+                Some(("position", format!("{}", f.x[i])))
+            } else if !f.v[i].is_finite() {
+                Some(("velocity", format!("{}", f.v[i])))
+            } else if !f.rho[i].is_finite() || f.rho[i] <= 0.0 {
+                Some(("density", format!("{}", f.rho[i])))
+            } else if self.domain.placement(f.x[i], tol) == Placement::Escaped {
+                Some(("escaped", format!("position {}", f.x[i])))
+            } else {
+                None
+            };
+            if let Some((field, value)) = bad {
+                return Err(StepError {
+                    step: self.steps,
+                    time: self.time,
+                    particle: f.id[i],
+                    field,
+                    value,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A state and the model that advances it.
+pub struct World {
+    /// Particles, domain and counters.
+    pub state: State,
+    /// The numerical scheme.
+    pub model: Box<dyn Model>,
+}
+
+impl World {
+    /// Pair a state with a model and initialise the model (first force
+    /// evaluation, grids sized for the model's interaction radius).
+    pub fn new(mut state: State, mut model: Box<dyn Model>) -> Self {
+        state.set_radius(model.radius(&state));
+        model.init(&mut state);
+        World { state, model }
+    }
+
+    /// Replace the model (keeps the particles) and initialise it.
+    pub fn set_model(&mut self, mut model: Box<dyn Model>) {
+        self.state.set_radius(model.radius(&self.state));
+        model.init(&mut self.state);
+        self.model = model;
+    }
+
+    /// Re-initialise the model after parameters or particles changed.
+    pub fn reinit(&mut self) {
+        let r = self.model.radius(&self.state);
+        self.state.set_radius(r);
+        self.model.init(&mut self.state);
+    }
+
+    /// Advance by one step of at most `dt_max` seconds; returns the step taken.
+    pub fn step(&mut self, dt_max: Real) -> Result<Real, StepError> {
+        let dt = self.model.step(&mut self.state, dt_max);
+        self.state.dt = dt;
+        self.state.time += dt;
+        self.state.steps += 1;
+        let mut lap = Lap::start();
+        let r = self.state.check();
+        lap.lap(&mut self.state.timers.integrate);
+        r.map(|_| dt)
+    }
+
+    /// Step until the simulated time reaches `t` (the last step is shortened
+    /// to land on it).
+    pub fn advance_to(&mut self, t: Real) -> Result<(), StepError> {
+        while self.state.time < t - 1e-12 {
+            self.step(t - self.state.time)?;
+        }
+        Ok(())
+    }
+}

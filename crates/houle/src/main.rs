@@ -1,0 +1,102 @@
+//! The `houle` command line: a thin layer over the library crates. Raw
+//! arguments are validated into a typed configuration before anything runs;
+//! errors in input exit with code 2, an unstable run with code 3.
+
+mod run;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// houle — a 2D free-surface fluid simulator with particles (SPH).
+#[derive(Parser, Debug)]
+#[command(name = "houle", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run a scenario headless and write ParaView files, probes and frames.
+    Run(RunArgs),
+    /// List the bundled presets (or print one's scenario file).
+    Scenes {
+        /// Print this preset's TOML instead of the list.
+        #[arg(long, value_name = "PRESET")]
+        show: Option<String>,
+    },
+}
+
+/// Arguments of `houle run`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RunArgs {
+    /// A scenario file (.toml) or the name of a bundled preset (see `houle scenes`).
+    #[arg(value_name = "SCENE_OR_PRESET")]
+    pub scene: String,
+    /// Override a scenario key, e.g. `--set domain.dx=0.01` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Output directory (default: out/<scene name>).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// End time in seconds (overrides run.t_end).
+    #[arg(long, value_name = "T")]
+    pub t_end: Option<f64>,
+    /// Also write PNG frames to DIR/frames/.
+    #[arg(long)]
+    pub frames: bool,
+    /// Field coloured in frames: kinetic-energy, speed, pressure, density, vorticity, dye.
+    #[arg(long, value_name = "FIELD")]
+    pub field: Option<String>,
+    /// Number of worker threads (default: all cores).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match cli.command {
+        None => {
+            println!("houle {} — 2D free-surface SPH", env!("CARGO_PKG_VERSION"));
+            println!("The interactive sandbox is not part of this build yet.");
+            println!("Run the standard dam break headless:  houle run dam-break");
+            println!("List the bundled scenes:              houle scenes");
+            println!("All commands:                         houle --help");
+            ExitCode::SUCCESS
+        }
+        Some(Command::Scenes { show }) => match show {
+            Some(name) => match houle_scene::preset(&name) {
+                Some(p) => {
+                    print!("{}", p.toml);
+                    ExitCode::SUCCESS
+                }
+                None => {
+                    let names: Vec<&str> = houle_scene::PRESETS.iter().map(|p| p.name).collect();
+                    eprintln!(
+                        "error: no preset named `{name}`; presets are {}",
+                        names.join(", ")
+                    );
+                    ExitCode::from(2)
+                }
+            },
+            None => {
+                for p in houle_scene::PRESETS {
+                    println!("{:<18} {}", p.name, p.summary);
+                }
+                ExitCode::SUCCESS
+            }
+        },
+        Some(Command::Run(args)) => run::main(args),
+    }
+}
