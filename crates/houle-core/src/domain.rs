@@ -98,10 +98,14 @@ impl Domain {
         x
     }
 
-    fn opening_at(&self, side: Side, along: Real) -> Option<&Opening> {
+    /// The opening on `side` at wall coordinate `along`, for a particle
+    /// `depth` metres beyond the wall plane: the gap widens by `depth` on
+    /// each side (a 45° cone), since fluid spreads as it leaves.
+    fn opening_at(&self, side: Side, along: Real, depth: Real) -> Option<&Opening> {
+        let d = depth.max(0.0);
         self.openings
             .iter()
-            .find(|o| o.side == side && along >= o.from && along <= o.to)
+            .find(|o| o.side == side && along >= o.from - d && along <= o.to + d)
     }
 
     /// Classify a position. `tol` (m) is how far past a wall plane a particle
@@ -121,7 +125,7 @@ impl Domain {
             if depth <= 0.0 {
                 continue;
             }
-            if let Some(o) = self.opening_at(side, along) {
+            if let Some(o) = self.opening_at(side, along, depth) {
                 if depth >= o.sink {
                     return Placement::Drained;
                 }
@@ -135,7 +139,13 @@ impl Domain {
 
     /// Whether wall-plane position `along` on `side` is in an opening.
     pub fn is_open(&self, side: Side, along: Real) -> bool {
-        self.opening_at(side, along).is_some()
+        self.opening_at(side, along, 0.0).is_some()
+    }
+
+    /// Whether a point `depth` metres beyond the wall plane of `side` is in
+    /// the outflow cone of an opening.
+    pub fn in_outflow(&self, side: Side, along: Real, depth: Real) -> bool {
+        self.opening_at(side, along, depth).is_some()
     }
 }
 

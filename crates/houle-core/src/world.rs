@@ -300,24 +300,27 @@ impl State {
                     let hi = d.max - Vec2::splat(inset);
                     let mut hit = false;
                     if !d.periodic_x {
-                        if x.x < lo.x && !d.is_open(Side::Left, x.y) {
+                        if x.x < lo.x && !d.in_outflow(Side::Left, x.y, d.min.x - x.x) {
                             x.x = lo.x;
                             v.x = an * v.x.abs();
                             v.y *= at;
                             hit = true;
-                        } else if x.x > hi.x && !d.is_open(Side::Right, x.y) {
+                        } else if x.x > hi.x && !d.in_outflow(Side::Right, x.y, x.x - d.max.x) {
                             x.x = hi.x;
                             v.x = -an * v.x.abs();
                             v.y *= at;
                             hit = true;
                         }
                     }
-                    if x.y < lo.y && !d.is_open(Side::Bottom, x.x) {
+                    if x.y < lo.y && !d.in_outflow(Side::Bottom, x.x, d.min.y - x.y) {
                         x.y = lo.y;
                         v.y = an * v.y.abs();
                         v.x *= at;
                         hit = true;
-                    } else if d.closed_top && x.y > hi.y && !d.is_open(Side::Top, x.x) {
+                    } else if d.closed_top
+                        && x.y > hi.y
+                        && !d.in_outflow(Side::Top, x.x, x.y - d.max.y)
+                    {
                         x.y = hi.y;
                         v.y = -an * v.y.abs();
                         v.x *= at;

@@ -282,10 +282,26 @@ impl Scenario {
                     "bottom or top (x is periodic)",
                 ));
             }
+            // Snap inward to the wall lattice (cell edges at multiples of
+            // dx): the gap is exactly the wall cells it removes.
+            let (from_s, to_s) = (
+                (from / dx - 1e-9).ceil() * dx,
+                (to / dx + 1e-9).floor() * dx,
+            );
+            if to_s <= from_s {
+                return Err(SceneError::value(
+                    file,
+                    &format!("{key}.to"),
+                    to,
+                    format!(
+                        "a gap at least one particle spacing wide (dx = {dx}; edges snap inward to multiples of dx)"
+                    ),
+                ));
+            }
             openings.push(Opening {
                 side,
-                from,
-                to,
+                from: from_s,
+                to: to_s,
                 sink: thickness + 2.0 * dx,
             });
         }

@@ -36,7 +36,8 @@
 //!   `μ_ij = h·v_ij·x_ij/(r² + 0.01h²)`: Monaghan (1992), ARA&A 30;
 //! - laminar viscosity: Morris, Fox & Zhu (1997), JCP 136;
 //! - walls: fixed wall particles whose pressure is extrapolated from the
-//!   fluid, `p_w = (Σ_f p_f W_wf + (g − a_w)·Σ_f ρ_f x_wf W_wf)/Σ_f W_wf`,
+//!   fluid (clamped at the background pressure, and the pair pressure
+//!   `p_i + p_w` at zero, so that walls push but never pull), `p_w = (Σ_f p_f W_wf + (g − a_w)·Σ_f ρ_f x_wf W_wf)/Σ_f W_wf`,
 //!   density from the inverse EOS, and for no-slip a ghost velocity
 //!   `2v_w − Σ_f v_f W_wf/Σ_f W_wf` in the viscous term: Adami, Hu &
 //!   Adams (2012), JCP 231. Wall-wall pairs do not interact.
@@ -196,7 +197,9 @@ impl Wcsph {
                 sv += f.v[j] * w_wf;
             });
             if sw > 0.0 {
-                let p = (sp + g.dot(srx)) / sw;
+                // No suction from walls: a negative extrapolated pressure
+                // would glue free-surface particles to the wall.
+                let p = ((sp + g.dot(srx)) / sw).max(mat.p_background);
                 WallState {
                     p,
                     rho: mat.density(p),
@@ -312,7 +315,8 @@ impl Wcsph {
                 let grad_w_iw = x_iw * (c.k.dw(r) / r);
                 let (rhow, mw) = (b.rho[w], b.m[w]);
                 let v_iw = vi - b.vw[w];
-                let mut coef = (pi + b.p[w]) / (rhoi * rhow);
+                // walls push, never pull: (p_i + p_w)⁺
+                let mut coef = (pi + b.p[w]).max(0.0) / (rhoi * rhow);
                 let vr = v_iw.dot(x_iw);
                 if vr < 0.0 && c.alpha > 0.0 {
                     let mu_iw = c.h * vr / (r2 + c.eta2);
@@ -438,7 +442,7 @@ impl Model for Wcsph {
                 let grad_w_iw = x_iw * (c.k.dw(r) / r);
                 let (rhoi, rhow, mi, mw) = (f.rho[i], b.rho[w], f.m[i], b.m[w]);
                 // force on fluid i from w, pressure part: −m_i m_w (p_i + p_w)/(ρ_i ρ_w) ∇W_iw
-                out.pressure += grad_w_iw * (mi * mw * (f.p[i] + b.p[w]) / (rhoi * rhow));
+                out.pressure += grad_w_iw * (mi * mw * (f.p[i] + b.p[w]).max(0.0) / (rhoi * rhow));
                 let v_iw = f.v[i] - b.vw[w];
                 let vr = v_iw.dot(x_iw);
                 if vr < 0.0 && c.alpha > 0.0 {
