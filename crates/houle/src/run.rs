@@ -9,9 +9,11 @@
 
 use crate::RunArgs;
 use houle_core::fields::{FieldKind, field};
+use houle_core::probes::Probe;
 use houle_core::{Real, World};
 use houle_io::{Colormap, CsvTable, Field, FieldData, FrameSpec, PvdSeries, VtpFrame};
-use houle_scene::Built;
+use houle_scene::Scenario;
+use houle_scene::scenario::RunSpec;
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -19,7 +21,8 @@ use std::time::Instant;
 
 /// Validated configuration of a run.
 struct Config {
-    built: Built,
+    run: RunSpec,
+    scenario: Scenario,
     out: PathBuf,
     t_end: Real,
     frames: bool,
@@ -34,7 +37,7 @@ fn fail(code: u8, msg: impl std::fmt::Display) -> ExitCode {
     ExitCode::from(code)
 }
 
-fn configure(args: RunArgs) -> Result<Config, String> {
+fn configure(args: RunArgs) -> Result<(Config, World, Vec<Probe>), String> {
     if let Some(n) = args.threads {
         if n == 0 || n > 1024 {
             return Err(format!(
@@ -72,7 +75,7 @@ fn configure(args: RunArgs) -> Result<Config, String> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&built.scenario.scene.name));
-    Ok(Config {
+    let cfg = Config {
         t_end: args.t_end.unwrap_or(run.t_end),
         frames: args.frames || run.frames,
         field,
@@ -80,13 +83,15 @@ fn configure(args: RunArgs) -> Result<Config, String> {
         quiet: args.quiet,
         source: args.scene.clone(),
         out,
-        built,
-    })
+        run: built.run,
+        scenario: built.scenario,
+    };
+    Ok((cfg, built.world, built.probes))
 }
 
 /// Entry point of `houle run`.
 pub fn main(args: RunArgs) -> ExitCode {
-    let cfg = match configure(args) {
+    let (cfg, world, probes) = match configure(args) {
         Ok(c) => c,
         Err(e) => return fail(2, e),
     };
@@ -104,7 +109,7 @@ pub fn main(args: RunArgs) -> ExitCode {
             );
         }
     }
-    match execute(cfg) {
+    match execute(cfg, world, probes) {
         Ok(Outcome::Completed) => ExitCode::SUCCESS,
         Ok(Outcome::Unstable(msg)) => fail(3, msg),
         Err(e) => fail(1, e),
@@ -198,7 +203,7 @@ impl Outputs {
             let t = s.domain.wall_thickness;
             let wmin = s.domain.min - houle_core::Vec2::splat(t + 0.5 * s.dx);
             let wmax = s.domain.max + houle_core::Vec2::splat(t + 0.5 * s.dx);
-            let width = cfg.built.run.frame_width;
+            let width = cfg.run.frame_width;
             let plot_w = (width as f64 * 0.82).max(32.0);
             let height = ((plot_w * (wmax.y - wmin.y) / (wmax.x - wmin.x)).round() as u32)
                 .clamp(240, 4 * width);
@@ -234,9 +239,9 @@ impl Outputs {
     }
 }
 
-fn sample(w: &World, built: &Built) -> Vec<f64> {
+fn sample(w: &World, probes: &[Probe]) -> Vec<f64> {
     let mut row = vec![w.state.time];
-    for p in &built.probes {
+    for p in probes {
         row.extend(p.sample(w));
     }
     row
@@ -251,7 +256,7 @@ fn run_json(cfg: &Config, w: &World, wall: f64, status: &str) -> serde_json::Val
         "houle_version": env!("CARGO_PKG_VERSION"),
         "source": cfg.source,
         "status": status,
-        "scenario": cfg.built.scenario,
+        "scenario": cfg.scenario,
         "resolved": {
             "model": w.model.kind().name(),
             "model_params": w.model.params().decls().iter().zip(w.model.params().values()).map(|(d, v)| {
@@ -300,9 +305,9 @@ fn write_json(path: &Path, v: &serde_json::Value) -> Result<(), String> {
     houle_io::atomic::write_atomic(path, text.as_bytes()).map_err(|e| e.to_string())
 }
 
-fn execute(mut cfg: Config) -> Result<Outcome, String> {
+fn execute(cfg: Config, mut w: World, probes: Vec<Probe>) -> Result<Outcome, String> {
     let mut columns = vec!["time".to_string()];
-    for p in &cfg.built.probes {
+    for p in &probes {
         columns.extend(p.columns());
     }
     let mut out = Outputs {
@@ -311,10 +316,8 @@ fn execute(mut cfg: Config) -> Result<Outcome, String> {
         dir: cfg.out.clone(),
         frame_no: 0,
     };
-    let world = std::mem::replace(&mut cfg.built.world, placeholder_world());
-    let mut w = world;
-    let output_every = cfg.built.run.output_every;
-    let probe_every = cfg.built.run.probe_every.unwrap_or(output_every / 4.0);
+    let output_every = cfg.run.output_every;
+    let probe_every = cfg.run.probe_every.unwrap_or(output_every / 4.0);
     let t_end = cfg.t_end;
     let start = Instant::now();
     let bar = if cfg.quiet {
@@ -333,7 +336,7 @@ fn execute(mut cfg: Config) -> Result<Outcome, String> {
     if !cfg.quiet {
         eprintln!(
             "houle run {}: model {}, {} fluid + {} wall particles, dx = {}, c0 = {:.3} m/s, t_end = {} s -> {}",
-            cfg.built.scenario.scene.name,
+            cfg.scenario.scene.name,
             w.model.kind().name(),
             w.state.fluid.len(),
             w.state.boundary.len(),
@@ -345,7 +348,7 @@ fn execute(mut cfg: Config) -> Result<Outcome, String> {
     }
     out.write_frame(&w, &cfg)?;
     out.probes
-        .push_row(sample(&w, &cfg.built))
+        .push_row(sample(&w, &probes))
         .map_err(|e| e.to_string())?;
     let mut next_out = output_every;
     let mut next_probe = probe_every;
@@ -375,7 +378,7 @@ fn execute(mut cfg: Config) -> Result<Outcome, String> {
         let t = w.state.time;
         if t >= next_probe - 1e-12 {
             out.probes
-                .push_row(sample(&w, &cfg.built))
+                .push_row(sample(&w, &probes))
                 .map_err(|e| e.to_string())?;
             next_probe += probe_every;
         }
@@ -428,35 +431,4 @@ fn execute(mut cfg: Config) -> Result<Outcome, String> {
         }
     }
     Ok(outcome)
-}
-
-/// An empty world, to move the real one out of the config.
-fn placeholder_world() -> World {
-    use houle_core::*;
-    let state = State::new(
-        Fluid::default(),
-        Boundary::default(),
-        Domain {
-            min: Vec2::ZERO,
-            max: Vec2::ONE,
-            closed_top: false,
-            periodic_x: false,
-            openings: vec![],
-            wall_thickness: 0.0,
-        },
-        Material {
-            rho0: 1.0,
-            c0: 1.0,
-            gamma: 7.0,
-            nu: 0.0,
-            p_background: 0.0,
-        },
-        Forcing::default(),
-        0.1,
-        0.2,
-    );
-    World::new(
-        state,
-        ModelKind::SeedParticle.build(ParamSet::new(ModelKind::SeedParticle.params())),
-    )
 }

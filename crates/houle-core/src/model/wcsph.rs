@@ -461,3 +461,67 @@ impl Model for Wcsph {
         Some(out)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::box_state;
+
+    /// Fluid–fluid forces are pairwise antisymmetric (pressure, artificial
+    /// and laminar viscosity), so Σ m_i a_i is zero up to round-off for a
+    /// perturbed blob without walls or gravity. Relative bound 1e-10 of
+    /// Σ m_i |a_i|: f64 round-off over ~30 neighbours is ~1e-14.
+    #[test]
+    fn pair_forces_conserve_momentum() {
+        let dx = 0.02;
+        let mut x = Vec::new();
+        let mut v = Vec::new();
+        for j in 0..20 {
+            for i in 0..20 {
+                let t = (i * 20 + j) as Real;
+                let jitter =
+                    Vec2::new((t * 0.618).fract() - 0.5, (t * 0.382).fract() - 0.5) * 0.3 * dx;
+                x.push(Vec2::new(0.3 + i as Real * dx, 0.3 + j as Real * dx) + jitter);
+                v.push(Vec2::new((t * 0.13).sin(), (t * 0.71).cos()));
+            }
+        }
+        let mut s = box_state(&x, &v, 1.0, 1.0, dx);
+        s.forcing.gravity = Vec2::ZERO;
+        s.material.nu = 1e-3;
+        for (i, r) in s.fluid.rho.iter_mut().enumerate() {
+            *r = 1000.0 * (1.0 + 0.01 * (i as Real * 0.37).sin());
+        }
+        let mut params = ParamSet::new(&PARAMS);
+        params.set_real("alpha", 0.1).unwrap();
+        let w = crate::World::new(s, ModelKind::Wcsph.build(params));
+        let f = &w.state.fluid;
+        let total: Vec2 = (0..f.len()).map(|i| f.a[i] * f.m[i]).sum();
+        let scale: Real = (0..f.len()).map(|i| f.a[i].length() * f.m[i]).sum();
+        assert!(scale > 0.0);
+        assert!(total.length() < 1e-10 * scale, "{total} vs {scale}");
+    }
+
+    /// The Tait EOS and its inverse agree, and the elastic energy is the
+    /// integral of p/ρ² (checked against a 2000-interval trapezoid rule,
+    /// error ~1e-7 relative).
+    #[test]
+    fn eos_inverse_and_elastic_energy() {
+        let s = box_state(&[], &[], 1.0, 1.0, 0.1);
+        let m = &s.material;
+        for rho in [990.0, 1000.0, 1003.0, 1020.0] {
+            assert!((m.density(m.pressure(rho)) - rho).abs() < 1e-9);
+            let n = 2000;
+            let h = (rho - m.rho0) / n as Real;
+            let e: Real = (0..n)
+                .map(|k| {
+                    let (a, b) = (m.rho0 + k as Real * h, m.rho0 + (k + 1) as Real * h);
+                    0.5 * h * (m.pressure(a) / (a * a) + m.pressure(b) / (b * b))
+                })
+                .sum();
+            assert!(
+                (e - m.elastic_energy(rho)).abs() <= 1e-6 * e.abs().max(1e-12),
+                "{rho}"
+            );
+        }
+    }
+}
