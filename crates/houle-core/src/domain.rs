@@ -85,7 +85,7 @@ pub enum Placement {
 impl Domain {
     /// Periodic length along x, if periodic.
     pub fn period_x(&self) -> Option<Real> {
-        self.periodic_x.then(|| self.max.x - self.min.x)
+        self.periodic_x.then_some(self.max.x - self.min.x)
     }
 
     /// Wrap a position into the periodic range.

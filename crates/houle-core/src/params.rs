@@ -176,11 +176,11 @@ impl ParamSet {
     pub fn set_choice(&mut self, key: &str, name: &str) -> Result<(), ParamError> {
         let k = self.index(key)?;
         let d = &self.decls[k];
-        if let ParamKind::Choice(names) = d.kind {
-            if let Some(n) = names.iter().find(|n| **n == name) {
-                self.values[k] = ParamValue::Choice(n);
-                return Ok(());
-            }
+        if let ParamKind::Choice(names) = d.kind
+            && let Some(n) = names.iter().find(|n| **n == name)
+        {
+            self.values[k] = ParamValue::Choice(n);
+            return Ok(());
         }
         Err(ParamError::Invalid {
             key: key.to_string(),

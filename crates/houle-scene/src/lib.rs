@@ -98,7 +98,7 @@ pub fn locate(text: &str, key: &str) -> Option<usize> {
         Some((t, rest)) => (t, rest.trim_end_matches(']').parse::<usize>().ok()?),
         None => (first, 0),
     };
-    let leaf = parts.last();
+    let leaf = parts.next_back();
     let mut seen = 0usize;
     let mut in_table = false;
     for (n, line) in text.lines().enumerate() {
@@ -115,14 +115,12 @@ pub fn locate(text: &str, key: &str) -> Option<usize> {
                 }
                 seen += 1;
             }
-        } else if in_table {
-            if let Some(leaf) = leaf {
-                if let Some((k, _)) = l.split_once('=') {
-                    if k.trim() == leaf {
-                        return Some(n + 1);
-                    }
-                }
-            }
+        } else if in_table
+            && let Some(leaf) = leaf
+            && let Some((k, _)) = l.split_once('=')
+            && k.trim() == leaf
+        {
+            return Some(n + 1);
         }
     }
     None

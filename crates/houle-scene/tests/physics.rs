@@ -20,9 +20,8 @@ fn probe(b: &Built, name: &str) -> Vec<Real> {
 }
 
 fn all_inside(w: &World) -> bool {
-    let d = &b.world.state.domain;
-    b.world
-        .state
+    let d = &w.state.domain;
+    w.state
         .fluid
         .x
         .iter()

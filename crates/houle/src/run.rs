@@ -49,12 +49,12 @@ fn configure(args: RunArgs) -> Result<(Config, World, Vec<Probe>), String> {
             .build_global()
             .map_err(|e| format!("--threads {n}: {e}"))?;
     }
-    if let Some(t) = args.t_end {
-        if !(t.is_finite() && t > 0.0) {
-            return Err(format!(
-                "--t-end {t} is not accepted: expected a number of seconds > 0"
-            ));
-        }
+    if let Some(t) = args.t_end
+        && !(t.is_finite() && t > 0.0)
+    {
+        return Err(format!(
+            "--t-end {t} is not accepted: expected a number of seconds > 0"
+        ));
     }
     let mut overrides = args.set.clone();
     if let Some(f) = &args.field {
@@ -101,13 +101,13 @@ pub fn main(args: RunArgs) -> ExitCode {
             format!("cannot create output directory {}: {e}", cfg.out.display()),
         );
     }
-    if cfg.frames {
-        if let Err(e) = std::fs::create_dir_all(cfg.out.join("frames")) {
-            return fail(
-                2,
-                format!("cannot create {}: {e}", cfg.out.join("frames").display()),
-            );
-        }
+    if cfg.frames
+        && let Err(e) = std::fs::create_dir_all(cfg.out.join("frames"))
+    {
+        return fail(
+            2,
+            format!("cannot create {}: {e}", cfg.out.join("frames").display()),
+        );
     }
     match execute(cfg, world, probes) {
         Ok(Outcome::Completed) => ExitCode::SUCCESS,
@@ -416,19 +416,19 @@ fn execute(cfg: Config, mut w: World, probes: Vec<Probe>) -> Result<Outcome, Str
     };
     let summary = run_json(&cfg, &w, wall, &status);
     write_json(&cfg.out.join("run.json"), &summary)?;
-    if !cfg.quiet {
-        if let Outcome::Completed = outcome {
-            let st = &summary["stats"];
-            eprintln!(
-                "done: t = {:.4} s in {} steps, {:.1} s wall, {:.3e} particle-steps/s; wrote {} frames to {}",
-                w.state.time,
-                w.state.steps,
-                wall,
-                st["particle_steps_per_second"].as_f64().unwrap_or(0.0),
-                out.frame_no,
-                cfg.out.display()
-            );
-        }
+    if !cfg.quiet
+        && let Outcome::Completed = outcome
+    {
+        let st = &summary["stats"];
+        eprintln!(
+            "done: t = {:.4} s in {} steps, {:.1} s wall, {:.3e} particle-steps/s; wrote {} frames to {}",
+            w.state.time,
+            w.state.steps,
+            wall,
+            st["particle_steps_per_second"].as_f64().unwrap_or(0.0),
+            out.frame_no,
+            cfg.out.display()
+        );
     }
     Ok(outcome)
 }
