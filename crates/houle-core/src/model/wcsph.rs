@@ -43,6 +43,12 @@
 //!   Adams (2012), JCP 231. Wall-wall pairs do not interact.
 //! - time step limits: Adami et al. (2012) / Morris et al. (1997).
 //!
+//! With `tension = "clamp"` (the default) the density is kept ≥ ρ0 after
+//! each update, so the pressure never drops below the background pressure:
+//! water bears no tension, splashed particles cannot drain their density
+//! away, and free-surface particles do not clump (as SPlisHSPlasH's WCSPH
+//! does). Closed flows without a free surface use `"allow"`.
+//!
 //! As a last safety net the drift puts a particle that crossed a tank wall
 //! plane back on it (outward normal velocity removed); each such event is
 //! counted in `State::wall_clamps`, which stays 0 in a healthy run.
@@ -54,7 +60,7 @@ use crate::world::{Lap, State};
 use crate::{Real, Vec2, par};
 
 /// Parameters of `wcsph`.
-pub static PARAMS: [ParamDecl; 7] = [
+pub static PARAMS: [ParamDecl; 8] = [
     ParamDecl::choice(
         "kernel",
         &["wendland-c2", "cubic-spline"],
@@ -103,6 +109,11 @@ pub static PARAMS: [ParamDecl; 7] = [
         0.01,
         1.0,
         "time step safety factor (acoustic, force; viscous uses cfl/2)",
+    ),
+    ParamDecl::choice(
+        "tension",
+        &["clamp", "allow"],
+        "clamp: density kept >= rho0, so water bears no tension (free-surface flows); allow: unclamped (closed flows)",
     ),
 ];
 
@@ -340,9 +351,14 @@ impl Wcsph {
         lap.lap(&mut s.timers.neighbors);
         self.continuity_pass(s, t);
         {
+            let rho_min = if self.params.choice("tension") == "clamp" {
+                s.material.rho0
+            } else {
+                0.0
+            };
             let f = &mut s.fluid;
             for i in 0..f.len() {
-                f.rho[i] += dt * f.drho[i];
+                f.rho[i] = (f.rho[i] + dt * f.drho[i]).max(rho_min);
             }
         }
         Self::eos(s);
