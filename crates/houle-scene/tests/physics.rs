@@ -166,3 +166,23 @@ fn results_do_not_depend_on_thread_count() {
     let (a, b) = (run(1), run(2));
     assert!(a == b, "results differ between 1 and 2 threads");
 }
+
+/// Archimedes: a fixed 0.2 × 0.2 m box submerged in water at rest feels
+/// an upward pressure force ρ0·g·A = 392.4 N/m and no horizontal force.
+/// 3% covers the kernel truncation at the box's surface (dx/side = 1/8;
+/// the run gives 0.7%).
+#[test]
+fn submerged_box_feels_archimedes_buoyancy() {
+    let text = include_str!("buoyancy.toml");
+    let sc = houle_scene::load_str("buoyancy.toml", text, &[]).unwrap();
+    let mut b = sc.build("buoyancy.toml").unwrap();
+    b.world.advance_to(0.4).unwrap();
+    let f = probe(&b, "box");
+    let exact = 1000.0 * 9.81 * 0.04;
+    assert!(
+        (f[1] - exact).abs() < 0.03 * exact,
+        "buoyancy {} vs {exact}",
+        f[1]
+    );
+    assert!(f[0].abs() < 1e-6 * exact, "horizontal force {}", f[0]);
+}
