@@ -39,6 +39,14 @@ pub enum ProbeKind {
     DensityError,
     /// Prescribed tank acceleration along x (m/s²).
     TankAccel,
+    /// Distance between the particles of ids `a` and `b` (m); NaN when
+    /// either has left (drained).
+    Distance {
+        /// First particle id (creation order, from 0).
+        a: u32,
+        /// Second particle id.
+        b: u32,
+    },
 }
 
 /// A named probe.
@@ -129,6 +137,13 @@ impl Probe {
                 ]
             }
             ProbeKind::TankAccel => vec![s.forcing.motion.accel(s.time)],
+            ProbeKind::Distance { a, b } => {
+                let pos = |id: u32| f.id.iter().position(|&k| k == id).map(|i| f.x[i]);
+                match (pos(*a), pos(*b)) {
+                    (Some(p), Some(q)) => vec![s.grid.delta(p, q).length()],
+                    _ => vec![Real::NAN],
+                }
+            }
         }
     }
 }

@@ -742,6 +742,19 @@ impl Scenario {
                 ProbeSpec::Count { name } => (name, ProbeKind::Count),
                 ProbeSpec::DensityError { name } => (name, ProbeKind::DensityError),
                 ProbeSpec::TankAcceleration { name } => (name, ProbeKind::TankAccel),
+                ProbeSpec::Distance { name, a, b } => {
+                    for (k2, id) in [("a", a), ("b", b)] {
+                        if *id as usize >= fluid.len() {
+                            return Err(SceneError::value(
+                                file,
+                                &format!("{key}.{k2}"),
+                                id,
+                                format!("a particle id in 0..{}", fluid.len()),
+                            ));
+                        }
+                    }
+                    (name, ProbeKind::Distance { a: *a, b: *b })
+                }
                 ProbeSpec::Force { name, obstacle } => {
                     if *obstacle == 0 || *obstacle > obstacles.len() {
                         return Err(SceneError::value(

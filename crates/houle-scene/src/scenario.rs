@@ -385,6 +385,15 @@ pub enum ProbeSpec {
         #[serde(default = "d_derr")]
         name: String,
     },
+    /// Distance between two particles (ids in creation order, from 0).
+    Distance {
+        /// Column name.
+        name: String,
+        /// First particle id.
+        a: u32,
+        /// Second particle id.
+        b: u32,
+    },
     /// Prescribed tank acceleration along x.
     TankAcceleration {
         /// Column name (default "tank_accel").
