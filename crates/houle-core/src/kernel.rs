@@ -143,6 +143,35 @@ impl Kernel {
         }
     }
 
+    /// `out[k] = grad_factor(sqrt(r2[k]))` for every `k`, for `0 < r² < (2h)²`
+    /// (a [`crate::neighbors::NeighborList`]'s block): the same values as
+    /// [`Kernel::grad_factor`], in a loop without branches that the
+    /// compiler vectorises (square roots included).
+    #[inline]
+    pub fn grad_factors(&self, r2: &[Real], out: &mut [Real]) {
+        let inv_h = self.inv_h;
+        match self.kind {
+            KernelKind::WendlandC2 => {
+                let c = -5.0 * self.norm * inv_h * inv_h;
+                for (o, &r2) in out.iter_mut().zip(r2) {
+                    let a = 1.0 - 0.5 * (r2.sqrt() * inv_h);
+                    *o = c * (a * a * a);
+                }
+            }
+            KernelKind::CubicSpline => {
+                for (o, &r2) in out.iter_mut().zip(r2) {
+                    let r = r2.sqrt();
+                    let q = r * inv_h;
+                    let a = 2.0 - q;
+                    let b = 1.0 - q;
+                    let inner = if q < 1.0 { 12.0 * b * b } else { 0.0 };
+                    let f = -3.0 * a * a + inner;
+                    *o = self.norm * f / 6.0 * inv_h / r;
+                }
+            }
+        }
+    }
+
     /// Gradient `∇_i W(x_ij)` for `x_ij = x_i − x_j` at distance `r = |x_ij| > 0`.
     #[inline]
     pub fn grad_w(&self, x_ij: Vec2, r: Real) -> Vec2 {

@@ -31,6 +31,7 @@ pub mod params;
 pub mod particles;
 pub mod probes;
 pub mod relax;
+pub mod simd;
 pub mod world;
 
 /// Floating-point type of the simulation (f64: validation needs it).

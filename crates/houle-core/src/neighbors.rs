@@ -31,6 +31,9 @@ pub struct Grid {
     cell_start: Vec<u32>,
     cell_of: Vec<u32>,
     order: Vec<u32>,
+    /// `order` is the identity (set by [`Grid::mark_sorted`], cleared by
+    /// [`Grid::rebuild`]): cell `c` holds points `cell_start[c]..cell_start[c + 1]`.
+    sorted: bool,
 }
 
 impl Grid {
@@ -60,6 +63,7 @@ impl Grid {
             cell_start: vec![0; nx * ny + 1],
             cell_of: Vec::new(),
             order: Vec::new(),
+            sorted: false,
         }
     }
 
@@ -80,15 +84,19 @@ impl Grid {
 
     #[inline]
     fn cell_coords(&self, p: Vec2) -> (usize, usize) {
-        let fx = ((p.x - self.origin.x) / self.cell_x).floor();
-        let fy = ((p.y - self.origin.y) / self.cell_y).floor();
-        // `as` saturates and maps NaN to 0, so this never panics.
-        let cx = match self.period_x {
-            Some(_) => (fx as i64).rem_euclid(self.nx as i64) as usize,
-            None => (fx as i64).clamp(0, self.nx as i64 - 1) as usize,
+        let fx = (p.x - self.origin.x) / self.cell_x;
+        let fy = (p.y - self.origin.y) / self.cell_y;
+        // Clamped to the grid, floor(f) is the truncation of f where f ≥ 0
+        // and 0 elsewhere: no call to `floor` (not inlined without
+        // SSE4.1). `as` saturates and maps NaN to 0, so this never panics.
+        let clamp_cell = |f: Real, n: usize| {
+            if f >= 1.0 { (f as usize).min(n - 1) } else { 0 }
         };
-        let cy = (fy as i64).clamp(0, self.ny as i64 - 1) as usize;
-        (cx, cy)
+        let cx = match self.period_x {
+            Some(_) => (fx.floor() as i64).rem_euclid(self.nx as i64) as usize,
+            None => clamp_cell(fx, self.nx),
+        };
+        (cx, clamp_cell(fy, self.ny))
     }
 
     /// Sort the points into cells (counting sort, O(n + cells)).
@@ -111,6 +119,7 @@ impl Grid {
         self.order.resize(x.len(), 0);
         // Scatter using a running cursor per cell: reuse the counts by
         // walking forward from each cell's start.
+        self.sorted = false;
         let mut cursor: Vec<u32> = self.cell_start[..ncell].to_vec();
         for (i, &c) in self.cell_of.iter().enumerate() {
             let k = &mut cursor[c as usize];
@@ -133,6 +142,7 @@ impl Grid {
         }
         // cell_of is indexed by particle: after the permutation it is sorted.
         self.cell_of.sort_unstable();
+        self.sorted = true;
     }
 
     /// `x_i − x_j`, using the minimum image along a periodic x.
@@ -253,6 +263,192 @@ impl Grid {
             }
         }
         acc
+    }
+}
+
+impl Grid {
+    /// The candidate ranges of row `row` around cell column `cx`, as
+    /// `[start, end)` cell indices: one range, or two where a periodic row
+    /// wraps around.
+    #[inline]
+    fn row_cells(&self, cx: usize, row: usize) -> ([(usize, usize); 2], usize) {
+        let base = row * self.nx;
+        match self.period_x {
+            None => {
+                let x0 = cx.saturating_sub(1);
+                let x1 = (cx + 1).min(self.nx - 1);
+                ([(base + x0, base + x1 + 1), (0, 0)], 1)
+            }
+            Some(_) if self.nx < 3 => ([(base, base + self.nx), (0, 0)], 1),
+            Some(_) => {
+                let left = (cx + self.nx - 1) % self.nx;
+                let right = (cx + 1) % self.nx;
+                if left < right {
+                    ([(base + left, base + right + 1), (0, 0)], 1)
+                } else {
+                    // wraps around: [left, nx) and [0, right]
+                    ([(base + left, base + self.nx), (base, base + right + 1)], 2)
+                }
+            }
+        }
+    }
+
+    /// Fold `f(acc, list)` over the neighbours `j` of `xi` with
+    /// `0 < r² < radius²` (the point itself and coincident points left
+    /// out), handed over in blocks of at most [`LIST_CAP`] in the order of
+    /// [`Grid::for_each_neighbor`]: a pass that sums over each block in
+    /// order sums in the same order as over `for_each_neighbor`.
+    ///
+    /// The candidates are compacted without a branch (each is written,
+    /// and the count advances when it is inside), so the ~65 % of
+    /// candidates of the 3 × 3 cells that lie outside the support circle
+    /// cost no mispredicted branch, and the caller's per-neighbour work
+    /// runs over dense arrays.
+    #[inline]
+    pub fn fold_neighbor_lists<A>(
+        &self,
+        xi: Vec2,
+        points: &[Vec2],
+        list: &mut NeighborList,
+        init: A,
+        mut f: impl FnMut(A, &mut NeighborList) -> A,
+    ) -> A {
+        let r2max = self.radius * self.radius;
+        let (cx, cy) = self.cell_coords(xi);
+        let y0 = cy.saturating_sub(1);
+        let y1 = (cy + 1).min(self.ny - 1);
+        let mut acc = init;
+        list.len = 0;
+        // every index written below indexes `points` (or comes from
+        // `compact`, which checks it)
+        list.bound = points.len();
+        for row in y0..=y1 {
+            let (cells, nr) = self.row_cells(cx, row);
+            for &(c0, c1) in &cells[..nr] {
+                let s = self.cell_start[c0] as usize;
+                let e = self.cell_start[c1] as usize;
+                let mut k = s;
+                while k < e {
+                    let room = LIST_CAP - list.len;
+                    let take = (e - k).min(room);
+                    if self.sorted && self.period_x.is_none() {
+                        // points in cell order: candidate k is point k
+                        list.len = crate::simd::compact(xi, points, k, k + take, r2max, list);
+                    } else {
+                        let mut n = list.len;
+                        for &j in &self.order[k..k + take] {
+                            let x_ij = self.delta(xi, points[j as usize]);
+                            let r2 = x_ij.length_squared();
+                            list.j[n] = j;
+                            list.dx[n] = x_ij.x;
+                            list.dy[n] = x_ij.y;
+                            list.r2[n] = r2;
+                            n += usize::from((r2 < r2max) & (r2 > 0.0));
+                        }
+                        list.len = n;
+                    }
+                    k += take;
+                    if list.len == LIST_CAP {
+                        acc = f(acc, list);
+                        list.len = 0;
+                    }
+                }
+            }
+        }
+        if list.len > 0 {
+            acc = f(acc, list);
+        }
+        acc
+    }
+}
+/// Capacity of a [`NeighborList`]: neighbours handed over per block.
+pub const LIST_CAP: usize = 128;
+
+/// Slack after the [`LIST_CAP`] entries of a [`NeighborList`]: a vectorised
+/// compaction stores whole 8-lane registers past the last entry it keeps.
+pub const LIST_PAD: usize = 8;
+
+/// A block of neighbours of one point, compacted by
+/// [`Grid::fold_neighbor_lists`]: for `k < len`, neighbour `j[k]` at
+/// `x_ij = (dx[k], dy[k])`, `r² = r2[k]` with `0 < r² < radius²`. `f` is
+/// scratch for the caller (a kernel factor per neighbour, say), so that a
+/// pass can compute it for the whole block in one vectorisable loop.
+///
+/// About 7 kB: keep one per thread ([`NeighborList::with`]) rather than
+/// one per particle.
+#[derive(Clone, Debug)]
+pub struct NeighborList {
+    /// Number of neighbours in the block (crate-private, like `j` and
+    /// `bound`: the vectorised loops rely on `j[k] < bound` for `k < len`).
+    pub(crate) len: usize,
+    /// Their indices (crate-private: read them with [`NeighborList::js`]).
+    pub(crate) j: [u32; LIST_CAP + LIST_PAD],
+    /// Every index of the block is below this: the length of the points
+    /// the block was gathered from.
+    pub(crate) bound: usize,
+    /// `x_i − x_j`, x component (m).
+    pub dx: [Real; LIST_CAP + LIST_PAD],
+    /// `x_i − x_j`, y component (m).
+    pub dy: [Real; LIST_CAP + LIST_PAD],
+    /// `|x_i − x_j|²` (m²).
+    pub r2: [Real; LIST_CAP + LIST_PAD],
+    /// Free per-neighbour scratch.
+    pub f: [Real; LIST_CAP + LIST_PAD],
+    /// Free per-neighbour scratch.
+    pub f2: [Real; LIST_CAP + LIST_PAD],
+    /// Free per-neighbour scratch.
+    pub f3: [Real; LIST_CAP + LIST_PAD],
+}
+
+impl Default for NeighborList {
+    fn default() -> Self {
+        NeighborList {
+            len: 0,
+            j: [0; LIST_CAP + LIST_PAD],
+            bound: 0,
+            dx: [0.0; LIST_CAP + LIST_PAD],
+            dy: [0.0; LIST_CAP + LIST_PAD],
+            r2: [0.0; LIST_CAP + LIST_PAD],
+            f: [0.0; LIST_CAP + LIST_PAD],
+            f2: [0.0; LIST_CAP + LIST_PAD],
+            f3: [0.0; LIST_CAP + LIST_PAD],
+        }
+    }
+}
+
+thread_local! {
+    static LIST: std::cell::RefCell<Box<NeighborList>> = std::cell::RefCell::new(Box::default());
+}
+
+impl NeighborList {
+    /// Run `f` with this thread's list (allocated once per thread, so the
+    /// passes allocate nothing per step).
+    pub fn with<R>(f: impl FnOnce(&mut NeighborList) -> R) -> R {
+        LIST.with(|l| f(&mut l.borrow_mut()))
+    }
+
+    /// Number of neighbours in the block.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether the block is empty.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The indices `j` of the block's neighbours.
+    #[inline]
+    pub fn js(&self) -> &[u32] {
+        &self.j[..self.len]
+    }
+
+    /// `x_ij` of entry `k`.
+    #[inline]
+    pub fn x_ij(&self, k: usize) -> Vec2 {
+        Vec2::new(self.dx[k], self.dy[k])
     }
 }
 

@@ -64,10 +64,13 @@
 //! counted in `State::wall_clamps`, which stays 0 in a healthy run.
 
 use super::{BodyForce, Model, ModelKind};
+use crate::domain::Domain;
 use crate::kernel::{Kernel, KernelKind};
+use crate::neighbors::{Grid, NeighborList};
 use crate::params::{ParamDecl, ParamSet};
+use crate::particles::Boundary;
 use crate::world::{Lap, State};
-use crate::{Real, Vec2, par};
+use crate::{Real, Vec2, par, simd};
 
 /// Parameters of `wcsph`.
 pub static PARAMS: [ParamDecl; 8] = [
@@ -350,48 +353,31 @@ impl Wcsph {
         let c = self.coeffs(s, t);
         let State {
             fluid,
-            boundary: b,
+            boundary,
             grid,
             bgrid,
+            domain,
             ..
         } = s;
-        let (fx, fv, frho, fm) = (&fluid.x, &fluid.v, &fluid.rho, &fluid.m);
-        // ρ^H_ij = ρ0 g·x_ij / c0² (Fourtakas et al. 2019)
-        let hydro = c.hydro.map(|g| g * (c.rho0 / (c.c0 * c.c0)));
+        let ctx = PassCtx {
+            c,
+            // ρ^H_ij = ρ0 g·x_ij / c0² (Fourtakas et al. 2019)
+            hydro: c.hydro.map(|g| g * (c.rho0 / (c.c0 * c.c0))),
+            body: Vec2::ZERO,
+            x: &fluid.x,
+            v: &fluid.v,
+            rho: &fluid.rho,
+            p: &fluid.p,
+            m: &fluid.m,
+            inv_rho,
+            grad_rho,
+            b: boundary,
+            grid,
+            bgrid,
+            domain,
+        };
         par::fill(&mut fluid.drho, |i| {
-            let (xi, vi, rhoi) = (fx[i], fv[i], frho[i]);
-            // dρ_i/dt = Σ_j m_j v_ij·∇W_ij
-            //         + δ h c0 Σ_j 2(ρ_i − ρ_j − ρ^H_ij)(x_ij·∇W_ij)/r² m_j/ρ_j
-            let mut drho = grid.fold_neighbors(xi, fx, 0.0, |mut drho, j, x_ij, r2| {
-                if r2 <= 0.0 {
-                    return drho;
-                }
-                let fw = c.k.grad_factor(r2.sqrt());
-                let mj = fm[j];
-                drho += mj * fw * (vi - fv[j]).dot(x_ij);
-                if c.delta_hc > 0.0 {
-                    let mut rho_ij = rhoi - frho[j];
-                    if let Some(gh) = hydro {
-                        rho_ij -= gh.dot(x_ij);
-                    }
-                    if c.renormalised {
-                        // ψ_ij/2 = ρ_i − ρ_j − ½(∇ρ_i^L + ∇ρ_j^L)·x_ij
-                        rho_ij -= 0.5 * (grad_rho[i] + grad_rho[j]).dot(x_ij);
-                    }
-                    // (x_ij·∇W_ij)/r² = ∂W/∂r / r
-                    drho += c.delta_hc * 2.0 * rho_ij * fw * mj * inv_rho[j];
-                }
-                drho
-            });
-            // walls: dρ_i/dt += Σ_w m_w (v_i − v_w)·∇W_iw (prescribed v_w)
-            drho = bgrid.fold_neighbors(xi, &b.x, drho, |drho, w, x_iw, r2| {
-                if r2 <= 0.0 {
-                    return drho;
-                }
-                let fw = c.k.grad_factor(r2.sqrt());
-                drho + b.m[w] * fw * (vi - b.vw[w]).dot(x_iw)
-            });
-            drho
+            NeighborList::with(|nb| continuity_at(&ctx, nb, i))
         });
     }
 
@@ -401,69 +387,30 @@ impl Wcsph {
         let body = s.forcing.total(t);
         let State {
             fluid,
-            boundary: b,
+            boundary,
             grid,
             bgrid,
             domain,
             ..
         } = s;
-        let (fx, fv, frho, fp, fm) = (&fluid.x, &fluid.v, &fluid.rho, &fluid.p, &fluid.m);
+        let ctx = PassCtx {
+            c,
+            hydro: None,
+            body,
+            x: &fluid.x,
+            v: &fluid.v,
+            rho: &fluid.rho,
+            p: &fluid.p,
+            m: &fluid.m,
+            inv_rho,
+            grad_rho: &[],
+            b: boundary,
+            grid,
+            bgrid,
+            domain,
+        };
         par::fill(&mut fluid.a, |i| {
-            let (xi, vi, rhoi, pi, inv_i) = (fx[i], fv[i], frho[i], fp[i], inv_rho[i]);
-            let mut a = body + domain.contact(xi, c.contact_range) * c.contact_accel;
-            // a_i = g − Σ_j m_j ((p_i + p_j)/(ρ_i ρ_j) + Π_ij) ∇W_ij
-            //         + Σ_j m_j ν(ρ_i + ρ_j)/(ρ_i ρ_j) (x_ij·∇W_ij)/(r² + η²) v_ij
-            a = grid.fold_neighbors(xi, fx, a, |mut a, j, x_ij, r2| {
-                if r2 <= 0.0 {
-                    return a;
-                }
-                let fw = c.k.grad_factor(r2.sqrt());
-                let grad_w_ij = x_ij * fw;
-                let (rhoj, mj, inv_j) = (frho[j], fm[j], inv_rho[j]);
-                let v_ij = vi - fv[j];
-                let mut coef = (pi + fp[j]) * (inv_i * inv_j);
-                let vr = v_ij.dot(x_ij);
-                if vr < 0.0 && c.alpha > 0.0 {
-                    // α c0 μ_ij / ρ̄_ij, μ_ij = h v_ij·x_ij/(r² + η²) (a
-                    // branch: always dividing measured slower)
-                    coef -= c.alpha * c.c0 * c.h * vr / ((r2 + c.eta2) * (0.5 * (rhoi + rhoj)));
-                }
-                a -= grad_w_ij * (mj * coef);
-                if c.nu > 0.0 {
-                    // (ρ_i + ρ_j)/(ρ_i ρ_j) = 1/ρ_i + 1/ρ_j; x_ij·∇W_ij = r² ∂W/∂r / r
-                    a += v_ij * (mj * c.nu * (inv_i + inv_j) * (r2 * fw) / (r2 + c.eta2_nu));
-                }
-                a
-            });
-            // Wall neighbours w: the same with the extrapolated p_w, ρ_w,
-            // the prescribed wall velocity in Π and the ghost velocity in
-            // the no-slip laminar term.
-            a = bgrid.fold_neighbors(xi, &b.x, a, |mut a, w, x_iw, r2| {
-                if r2 <= 0.0 {
-                    return a;
-                }
-                let grad_w_iw = x_iw * c.k.grad_factor(r2.sqrt());
-                let (rhow, mw) = (b.rho[w], b.m[w]);
-                let v_iw = vi - b.vw[w];
-                // walls push, never pull: (p_i + p_w)⁺ (unless tension is
-                // allowed)
-                let p_iw = pi + b.p[w];
-                let p_iw = if c.tension { p_iw } else { p_iw.max(0.0) };
-                let mut coef = p_iw / (rhoi * rhow);
-                let vr = v_iw.dot(x_iw);
-                if vr < 0.0 && c.alpha > 0.0 {
-                    let mu_iw = c.h * vr / (r2 + c.eta2);
-                    coef -= c.alpha * c.c0 * mu_iw / (0.5 * (rhoi + rhow));
-                }
-                a -= grad_w_iw * (mw * coef);
-                if c.nu > 0.0 && c.no_slip {
-                    let v_ig = vi - b.v_ghost[w];
-                    let xg = x_iw.dot(grad_w_iw);
-                    a += v_ig * (mw * c.nu * (rhoi + rhow) / (rhoi * rhow) * xg / (r2 + c.eta2_nu));
-                }
-                a
-            });
-            a
+            NeighborList::with(|nb| momentum_at(&ctx, nb, i))
         });
     }
 
@@ -510,6 +457,127 @@ impl Wcsph {
             dt = dt.min(0.5 * cfl * h * h / s.material.nu);
         }
         dt
+    }
+}
+
+/// What the per-particle bodies of the continuity and momentum passes read.
+struct PassCtx<'a> {
+    c: Coeffs,
+    /// `ρ0·g/c0²` of the hydrostatic correction (Fourtakas et al. 2019).
+    hydro: Option<Vec2>,
+    /// Body force per unit mass (momentum pass).
+    body: Vec2,
+    x: &'a [Vec2],
+    v: &'a [Vec2],
+    rho: &'a [Real],
+    p: &'a [Real],
+    m: &'a [Real],
+    inv_rho: &'a [Real],
+    /// Renormalised density gradients (`diffusion = "antuono2010"`).
+    grad_rho: &'a [Vec2],
+    b: &'a Boundary,
+    grid: &'a Grid,
+    bgrid: &'a Grid,
+    domain: &'a Domain,
+}
+
+simd::multiversion! {
+    /// dρ_i/dt of fluid particle `i`: continuity with δ-SPH diffusion
+    /// against the fluid, continuity against the walls.
+    fn continuity_at(ctx: &PassCtx<'_>, nb: &mut NeighborList, i: usize) -> Real {
+        let PassCtx {
+            c, hydro, x: fx, v: fv, rho: frho, m: fm, inv_rho, grad_rho, b, ..
+        } = *ctx;
+        let (xi, vi, rhoi) = (fx[i], fv[i], frho[i]);
+        // dρ_i/dt = Σ_j m_j v_ij·∇W_ij
+        //         + δ h c0 Σ_j 2(ρ_i − ρ_j − ρ^H_ij)(x_ij·∇W_ij)/r² m_j/ρ_j
+        let fl = simd::FluidView { v: fv, rho: frho, p: &[], m: fm, inv_rho, grad_rho };
+        let ci = simd::ContinuityI {
+            vi,
+            rhoi,
+            gh: hydro.unwrap_or(Vec2::ZERO),
+            delta2: c.delta_hc * 2.0,
+            renormalised: c.renormalised,
+            grad_i: if c.renormalised { grad_rho[i] } else { Vec2::ZERO },
+        };
+        let drho = ctx.grid.fold_neighbor_lists(xi, fx, nb, 0.0, |drho, nb| {
+            let n = nb.len;
+            c.k.grad_factors(&nb.r2[..n], &mut nb.f[..n]);
+            drho + simd::lane_sum(simd::continuity_lanes(nb, fl, &ci))
+        });
+        // walls: dρ_i/dt += Σ_w m_w (v_i − v_w)·∇W_iw (prescribed v_w)
+        ctx.bgrid.fold_neighbor_lists(xi, &b.x, nb, drho, |mut drho, nb| {
+            let n = nb.len;
+            c.k.grad_factors(&nb.r2[..n], &mut nb.f[..n]);
+            for k in 0..n {
+                let w = nb.j[k] as usize;
+                drho += b.m[w] * nb.f[k] * (vi - b.vw[w]).dot(nb.x_ij(k));
+            }
+            drho
+        })
+    }
+}
+
+simd::multiversion! {
+    /// Acceleration of fluid particle `i`: pressure, artificial and laminar
+    /// viscosity against the fluid and the walls, the walls' contact
+    /// repulsion and the body force.
+    fn momentum_at(ctx: &PassCtx<'_>, nb: &mut NeighborList, i: usize) -> Vec2 {
+        let PassCtx {
+            c, x: fx, v: fv, rho: frho, p: fp, m: fm, inv_rho, b, ..
+        } = *ctx;
+        let (xi, vi, rhoi, pi, inv_i) = (fx[i], fv[i], frho[i], fp[i], inv_rho[i]);
+        let a = ctx.body + ctx.domain.contact(xi, c.contact_range) * c.contact_accel;
+        // a_i = g − Σ_j m_j ((p_i + p_j)/(ρ_i ρ_j) + Π_ij) ∇W_ij
+        //         + Σ_j m_j ν(ρ_i + ρ_j)/(ρ_i ρ_j) (x_ij·∇W_ij)/(r² + η²) v_ij
+        let fl = simd::FluidView { v: fv, rho: frho, p: fp, m: fm, inv_rho, grad_rho: &[] };
+        let mi = simd::MomentumI {
+            vi,
+            rhoi,
+            pi,
+            inv_i,
+            alpha_c0_h: c.alpha * c.c0 * c.h,
+            eta2: c.eta2,
+            nu: c.nu,
+            eta2_nu: c.eta2_nu,
+        };
+        let a = ctx.grid.fold_neighbor_lists(xi, fx, nb, a, |a, nb| {
+            let n = nb.len;
+            c.k.grad_factors(&nb.r2[..n], &mut nb.f[..n]);
+            let (ax, ay) = simd::momentum_lanes(nb, fl, &mi);
+            a + Vec2::new(simd::lane_sum(ax), simd::lane_sum(ay))
+        });
+        // Wall neighbours w: the same with the extrapolated p_w, ρ_w, the
+        // prescribed wall velocity in Π and the ghost velocity in the
+        // no-slip laminar term.
+        ctx.bgrid.fold_neighbor_lists(xi, &b.x, nb, a, |mut a, nb| {
+            let n = nb.len;
+            c.k.grad_factors(&nb.r2[..n], &mut nb.f[..n]);
+            for k in 0..n {
+                let w = nb.j[k] as usize;
+                let (x_iw, r2) = (nb.x_ij(k), nb.r2[k]);
+                let grad_w_iw = x_iw * nb.f[k];
+                let (rhow, mw) = (b.rho[w], b.m[w]);
+                let v_iw = vi - b.vw[w];
+                // walls push, never pull: (p_i + p_w)⁺ (unless tension is
+                // allowed)
+                let p_iw = pi + b.p[w];
+                let p_iw = if c.tension { p_iw } else { p_iw.max(0.0) };
+                let mut coef = p_iw / (rhoi * rhow);
+                let vr = v_iw.dot(x_iw);
+                if vr < 0.0 && c.alpha > 0.0 {
+                    let mu_iw = c.h * vr / (r2 + c.eta2);
+                    coef -= c.alpha * c.c0 * mu_iw / (0.5 * (rhoi + rhow));
+                }
+                a -= grad_w_iw * (mw * coef);
+                if c.nu > 0.0 && c.no_slip {
+                    let v_ig = vi - b.v_ghost[w];
+                    let xg = x_iw.dot(grad_w_iw);
+                    a += v_ig * (mw * c.nu * (rhoi + rhow) / (rhoi * rhow) * xg / (r2 + c.eta2_nu));
+                }
+            }
+            a
+        })
     }
 }
 
@@ -669,6 +737,56 @@ mod tests {
         let scale: Real = (0..f.len()).map(|i| f.a[i].length() * f.m[i]).sum();
         assert!(scale > 0.0);
         assert!(total.length() < 1e-10 * scale, "{total} vs {scale}");
+    }
+
+    /// The vectorised passes (AVX-512, where the CPU has it) and the
+    /// portable ones give the same simulation bit for bit: a dam break
+    /// with walls, every diffusion option, 30 steps each way. (On a CPU
+    /// without AVX-512 both runs take the portable path.)
+    #[test]
+    fn vectorised_and_portable_steps_are_identical() {
+        for diffusion in ["fourtakas2019", "antuono2010"] {
+            let run = |simd_on: bool| {
+                crate::simd::set_enabled(simd_on);
+                let dx = 0.02;
+                let mut x = Vec::new();
+                for j in 0..12 {
+                    for i in 0..8 {
+                        x.push(Vec2::new(0.01 + i as Real * dx, 0.01 + j as Real * dx));
+                    }
+                }
+                let v = vec![Vec2::ZERO; x.len()];
+                let mut s = box_state(&x, &v, 0.5, 0.4, dx);
+                s.forcing.gravity = Vec2::new(0.0, -9.81);
+                s.material.nu = 1e-6;
+                // a floor of wall particles, two layers
+                for l in 0..2 {
+                    for i in 0..25 {
+                        let p = Vec2::new(0.01 + i as Real * dx, -0.01 - l as Real * dx);
+                        s.boundary.push(p, Vec2::ZERO, 1000.0 * dx * dx, 1000.0, 0);
+                    }
+                }
+                let mut params = ParamSet::new(&PARAMS);
+                params.set_choice("diffusion", diffusion).unwrap();
+                let mut w = crate::World::new(s, ModelKind::Wcsph.build(params));
+                for _ in 0..30 {
+                    w.step(1.0).unwrap();
+                }
+                crate::simd::set_enabled(true);
+                let f = &w.state.fluid;
+                let bits = |a: &[Vec2]| {
+                    a.iter()
+                        .flat_map(|p| [p.x.to_bits(), p.y.to_bits()])
+                        .collect::<Vec<_>>()
+                };
+                (
+                    bits(&f.x),
+                    bits(&f.v),
+                    f.rho.iter().map(|r| r.to_bits()).collect::<Vec<_>>(),
+                )
+            };
+            assert_eq!(run(true), run(false), "{diffusion}");
+        }
     }
 
     /// The renormalised gradient of Antuono et al. is exact for a linear

@@ -1,0 +1,730 @@
+//! Vectorised inner loops, chosen at run time.
+//!
+//! The neighbour passes spend most of their time sifting the candidates of
+//! the 3 × 3 cells around a particle (about 81 for 28 neighbours at
+//! h = 1.5·dx). On x86-64 with AVX-512 that sifting runs 8 candidates at a
+//! time, with a compressing store; elsewhere a branch-free scalar loop does
+//! the same. Both paths compute `x_ij` and `r²` with the same operations in
+//! the same order (no fused multiply-add), so their results are
+//! bit-identical and the choice never changes a simulation.
+//!
+//! This is the one module of houle that uses `unsafe`: the SIMD intrinsics
+//! (loads and stores through pointers, and functions compiled for a CPU
+//! feature that must be checked before calling them). Each block states
+//! why it is sound; the safe wrappers check every bound first.
+#![allow(unsafe_code)]
+
+use crate::neighbors::{LIST_CAP, NeighborList};
+use crate::{Real, Vec2};
+
+/// Append to `list` the candidates `j` in `s..e` of `points` with
+/// `0 < |xi − x_j|² < r2max`, in order, and return the new length.
+///
+/// Panics if `e > points.len()` or the candidates could overflow the list
+/// (`list.len + (e − s) > LIST_CAP`): callers hand over at most the room
+/// left.
+#[inline]
+pub fn compact(
+    xi: Vec2,
+    points: &[Vec2],
+    s: usize,
+    e: usize,
+    r2max: Real,
+    list: &mut NeighborList,
+) -> usize {
+    assert!(s <= e && e <= points.len() && list.len + (e - s) <= LIST_CAP);
+    // the new indices are below points.len(): keep `j < bound` true
+    list.bound = list.bound.max(points.len());
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx512() {
+            // SAFETY: AVX-512F is present (checked just above), and the
+            // bounds the function relies on were asserted.
+            return unsafe { x86::compact_avx512(xi, points, s, e, r2max, list) };
+        }
+    }
+    compact_scalar(xi, points, s, e, r2max, list)
+}
+
+/// The portable path of [`compact`] (also its reference in the tests).
+#[inline]
+pub fn compact_scalar(
+    xi: Vec2,
+    points: &[Vec2],
+    s: usize,
+    e: usize,
+    r2max: Real,
+    list: &mut NeighborList,
+) -> usize {
+    let mut n = list.len;
+    for (j, &xj) in points[s..e].iter().enumerate() {
+        let x_ij = xi - xj;
+        let r2 = x_ij.length_squared();
+        list.j[n] = (s + j) as u32;
+        list.dx[n] = x_ij.x;
+        list.dy[n] = x_ij.y;
+        list.r2[n] = r2;
+        n += usize::from((r2 < r2max) & (r2 > 0.0));
+    }
+    n
+}
+
+static ENABLED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+
+/// Allow (the default) or forbid the vectorised paths, for tests and
+/// benchmarks that compare them with the portable ones. The results are
+/// the same either way.
+pub fn set_enabled(on: bool) {
+    ENABLED.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// Whether the AVX-512 paths are used: the CPU has AVX-512F (detected
+/// once; the standard library caches the answer) and they are enabled.
+#[inline]
+pub fn avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        ENABLED.load(std::sync::atomic::Ordering::Relaxed)
+            && std::arch::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Run `f` inside a function compiled for AVX-512 where the CPU has it:
+/// `f` is inlined there, so the compiler vectorises its loops (square
+/// roots, divisions) 8 lanes wide instead of SSE2's 2. Fused multiply-adds
+/// are never formed without an explicit call, so the results are those of
+/// the portable build, bit for bit.
+#[inline(always)]
+pub fn dispatch<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx512() {
+            // SAFETY: AVX-512F was detected on this CPU just above.
+            return unsafe { x86::run_avx512(f) };
+        }
+    }
+    f()
+}
+
+/// Lanes of the partial sums of the fluid–fluid pair loops: 8 f64, one
+/// AVX-512 register. Lane `l` sums the entries `k ≡ l (mod LANES)` of a
+/// block, and [`lane_sum`] adds the lanes in a fixed order: the same sums on
+/// every path, for any thread count.
+pub const LANES: usize = 8;
+
+/// Sum of the lanes, in a fixed pairwise order.
+#[inline(always)]
+pub fn lane_sum(a: [Real; LANES]) -> Real {
+    ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]))
+}
+
+/// The fluid arrays a pair loop reads at its neighbours `j`.
+#[derive(Clone, Copy)]
+pub struct FluidView<'a> {
+    /// Velocities (m/s).
+    pub v: &'a [Vec2],
+    /// Densities (kg/m³).
+    pub rho: &'a [Real],
+    /// Pressures (Pa); may be empty for the continuity loop.
+    pub p: &'a [Real],
+    /// Masses (kg/m).
+    pub m: &'a [Real],
+    /// 1/ρ (m³/kg).
+    pub inv_rho: &'a [Real],
+    /// Renormalised density gradients ∇ρ^L (kg/m⁴), read by the
+    /// continuity loop where [`ContinuityI::renormalised`] is set.
+    pub grad_rho: &'a [Vec2],
+}
+
+impl FluidView<'_> {
+    /// Check that every neighbour of the block indexes every array read.
+    #[inline(always)]
+    fn check(&self, nb: &NeighborList, with_p: bool, with_grad: bool) {
+        // j < nb.bound for every entry (the list's invariant)
+        let len = nb.bound;
+        assert!(self.m.len() >= len && self.v.len() >= len);
+        assert!(self.rho.len() >= len && self.inv_rho.len() >= len);
+        assert!(!with_p || self.p.len() >= len);
+        assert!(!with_grad || self.grad_rho.len() >= len);
+    }
+}
+
+/// What the continuity loop knows of particle `i`.
+#[derive(Clone, Copy, Debug)]
+pub struct ContinuityI {
+    /// v_i (m/s).
+    pub vi: Vec2,
+    /// ρ_i (kg/m³).
+    pub rhoi: Real,
+    /// ρ0 g/c0² of the hydrostatic correction (zero without it) (kg/m⁴).
+    pub gh: Vec2,
+    /// 2·δ·h·c0 (m²/s).
+    pub delta2: Real,
+    /// Antuono et al. (2010): subtract `½(∇ρ_i^L + ∇ρ_j^L)·x_ij` from
+    /// `ρ_i − ρ_j` (with `grad_i` = ∇ρ_i^L and [`FluidView::grad_rho`]).
+    pub renormalised: bool,
+    /// ∇ρ_i^L (kg/m⁴), where `renormalised`.
+    pub grad_i: Vec2,
+}
+
+/// Lane sums of `dρ_i/dt` over a block (`nb.f` holding ∂W/∂r / r):
+/// `m_j (v_ij·x_ij) f + 2δhc0 (ρ_i − ρ_j − ρ^H_ij) f m_j/ρ_j` (the
+/// δ-SPH term of Molteni & Colagrossi 2009 with the correction of Fourtakas
+/// et al. 2019, or the renormalised one of Antuono et al. 2010).
+#[inline]
+pub fn continuity_lanes(nb: &NeighborList, fl: FluidView<'_>, c: &ContinuityI) -> [Real; LANES] {
+    fl.check(nb, false, c.renormalised);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx512() {
+            // SAFETY: AVX-512F is present; the indices were checked above.
+            return unsafe { x86::continuity_lanes_avx512(nb, fl, c) };
+        }
+    }
+    continuity_lanes_portable(nb, fl, c)
+}
+
+/// The portable path of [`continuity_lanes`], operation for operation the
+/// same as the AVX-512 one.
+#[inline(always)]
+pub fn continuity_lanes_portable(
+    nb: &NeighborList,
+    fl: FluidView<'_>,
+    c: &ContinuityI,
+) -> [Real; LANES] {
+    let n = nb.len;
+    let mut acc = [0.0; LANES];
+    for k in 0..n {
+        let j = nb.j[k] as usize;
+        let (fw, dx, dy) = (nb.f[k], nb.dx[k], nb.dy[k]);
+        let (mj, vj) = (fl.m[j], fl.v[j]);
+        let vr = (c.vi.x - vj.x) * dx + (c.vi.y - vj.y) * dy;
+        let mut rho_ij = (c.rhoi - fl.rho[j]) - (c.gh.x * dx + c.gh.y * dy);
+        if c.renormalised {
+            // ψ_ij/2 = ρ_i − ρ_j − ½(∇ρ_i^L + ∇ρ_j^L)·x_ij
+            let g = c.grad_i + fl.grad_rho[j];
+            rho_ij -= 0.5 * (g.x * dx + g.y * dy);
+        }
+        let d = mj * fw * vr + c.delta2 * rho_ij * fw * mj * fl.inv_rho[j];
+        acc[k % LANES] += d;
+    }
+    pad_lanes(&mut acc, n);
+    acc
+}
+
+/// Add the zeros the vectorised loops add in the unused lanes of the last
+/// group of 8 (so that a sum of −0.0 comes out as on that path).
+#[inline(always)]
+fn pad_lanes(acc: &mut [Real; LANES], n: usize) {
+    for k in n..n.div_ceil(LANES) * LANES {
+        acc[k % LANES] += 0.0;
+    }
+}
+
+/// What the momentum loop knows of particle `i`.
+#[derive(Clone, Copy, Debug)]
+pub struct MomentumI {
+    /// v_i (m/s).
+    pub vi: Vec2,
+    /// ρ_i (kg/m³).
+    pub rhoi: Real,
+    /// p_i (Pa).
+    pub pi: Real,
+    /// 1/ρ_i (m³/kg).
+    pub inv_i: Real,
+    /// α·c0·h of the artificial viscosity (m²/s).
+    pub alpha_c0_h: Real,
+    /// η² of Π (m²).
+    pub eta2: Real,
+    /// Kinematic viscosity ν (m²/s).
+    pub nu: Real,
+    /// η² of the laminar term (m²).
+    pub eta2_nu: Real,
+}
+
+/// Lane sums of the fluid–fluid acceleration of `i` over a block (`nb.f`
+/// holding ∂W/∂r / r): pressure, Monaghan (1992) Π for approaching pairs,
+/// Morris et al. (1997) laminar viscosity.
+#[inline]
+pub fn momentum_lanes(
+    nb: &NeighborList,
+    fl: FluidView<'_>,
+    c: &MomentumI,
+) -> ([Real; LANES], [Real; LANES]) {
+    fl.check(nb, true, false);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx512() {
+            // SAFETY: AVX-512F is present; the indices were checked above.
+            return unsafe { x86::momentum_lanes_avx512(nb, fl, c) };
+        }
+    }
+    momentum_lanes_portable(nb, fl, c)
+}
+
+/// The portable path of [`momentum_lanes`], operation for operation the
+/// same as the AVX-512 one.
+#[inline(always)]
+pub fn momentum_lanes_portable(
+    nb: &NeighborList,
+    fl: FluidView<'_>,
+    c: &MomentumI,
+) -> ([Real; LANES], [Real; LANES]) {
+    let n = nb.len;
+    let (mut ax, mut ay) = ([0.0; LANES], [0.0; LANES]);
+    for k in 0..n {
+        let j = nb.j[k] as usize;
+        let (fw, dx, dy, r2) = (nb.f[k], nb.dx[k], nb.dy[k], nb.r2[k]);
+        let (mj, inv_j, rhoj, vj) = (fl.m[j], fl.inv_rho[j], fl.rho[j], fl.v[j]);
+        let (vx, vy) = (c.vi.x - vj.x, c.vi.y - vj.y);
+        let vr = vx * dx + vy * dy;
+        // Π_ij = −α c0 μ_ij/ρ̄_ij, μ_ij = h v_ij·x_ij/(r² + η²), for
+        // approaching pairs only (min(vr, 0): no branch)
+        let pi_ij = c.alpha_c0_h * vr.min(0.0) * 2.0 / ((r2 + c.eta2) * (c.rhoi + rhoj));
+        let coef = mj * ((c.pi + fl.p[j]) * (c.inv_i * inv_j) - pi_ij) * fw;
+        // laminar: (ρ_i + ρ_j)/(ρ_i ρ_j) = 1/ρ_i + 1/ρ_j, x_ij·∇W_ij = r² f
+        let lam = mj * c.nu * (c.inv_i + inv_j) * (r2 * fw) / (r2 + c.eta2_nu);
+        ax[k % LANES] += lam * vx - coef * dx;
+        ay[k % LANES] += lam * vy - coef * dy;
+    }
+    pad_lanes(&mut ax, n);
+    pad_lanes(&mut ay, n);
+    (ax, ay)
+}
+
+/// Define a function twice, from one body: compiled for AVX-512 (called
+/// where [`avx512`] says the CPU has it) and for the portable target. The
+/// closures in the body inherit the AVX-512 target features, so their loops
+/// are vectorised for it too; results are bit-identical (see [`dispatch`]).
+///
+/// ```text
+/// simd::multiversion! {
+///     /// docs
+///     fn density_at(ctx: &Ctx<'_>, i: usize) -> Real { ... }
+/// }
+/// ```
+macro_rules! multiversion {
+    ($(#[$meta:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty $body:block) => {
+        $(#[$meta])*
+        #[inline]
+        $vis fn $name($($arg: $ty),*) -> $ret {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx512f,avx2,fma,popcnt,bmi1,bmi2,lzcnt")]
+                fn avx512($($arg: $ty),*) -> $ret $body
+                if $crate::simd::avx512() {
+                    // SAFETY: the CPU has AVX-512F (checked just above).
+                    #[allow(unsafe_code)]
+                    let out = unsafe { avx512($($arg),*) };
+                    return out;
+                }
+            }
+            #[inline(always)]
+            fn portable($($arg: $ty),*) -> $ret $body
+            portable($($arg),*)
+        }
+    };
+}
+pub(crate) use multiversion;
+
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use super::*;
+    use std::arch::x86_64::*;
+
+    /// `f()`, compiled for AVX-512 (with the bit-manipulation extensions
+    /// every AVX-512 CPU has).
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F.
+    #[target_feature(enable = "avx512f,avx2,fma,popcnt,bmi1,bmi2,lzcnt")]
+    #[inline]
+    pub(super) unsafe fn run_avx512<R>(f: impl FnOnce() -> R) -> R {
+        f()
+    }
+
+    /// 8 lanes of `src[j]` for the block's indices from `k0`, lanes
+    /// `mask` only (the others 0).
+    ///
+    /// # Safety
+    /// AVX-512F; every masked-in index is below `src.len()`.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    unsafe fn gather(src: *const f64, idx: __m256i, mask: __mmask8) -> __m512d {
+        // SAFETY: per the function's contract.
+        unsafe { _mm512_mask_i32gather_pd::<8>(_mm512_setzero_pd(), mask, idx, src) }
+    }
+
+    /// The block's indices `k0..k0 + 8` and the mask of those below `n`.
+    ///
+    /// # Safety
+    /// AVX-512F; `k0 + 8 <= LIST_CAP + LIST_PAD`.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    unsafe fn lanes_at(nb: &NeighborList, k0: usize) -> (__m256i, __mmask8) {
+        let left = nb.len - k0;
+        let mask = if left >= 8 {
+            0xff
+        } else {
+            ((1u32 << left) - 1) as u8
+        };
+        // SAFETY: k0 + 8 <= LIST_CAP + LIST_PAD (the caller's contract).
+        let idx = unsafe { _mm256_loadu_si256(nb.j.as_ptr().add(k0) as *const __m256i) };
+        (idx, mask)
+    }
+
+    /// Load 8 entries of a block array from `k0`.
+    ///
+    /// # Safety
+    /// AVX-512F; `k0 + 8 <= LIST_CAP + LIST_PAD`.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    unsafe fn load(a: &[Real; LIST_CAP + crate::neighbors::LIST_PAD], k0: usize) -> __m512d {
+        // SAFETY: per the function's contract.
+        unsafe { _mm512_loadu_pd(a.as_ptr().add(k0)) }
+    }
+
+    /// [`continuity_lanes`] with AVX-512F: 8 neighbours per iteration.
+    ///
+    /// # Safety
+    /// AVX-512F; every index of the block is below the arrays' lengths.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn continuity_lanes_avx512(
+        nb: &NeighborList,
+        fl: FluidView<'_>,
+        c: &ContinuityI,
+    ) -> [Real; LANES] {
+        let set = _mm512_set1_pd;
+        let (vix, viy, rhoi) = (set(c.vi.x), set(c.vi.y), set(c.rhoi));
+        let (ghx, ghy, delta2) = (set(c.gh.x), set(c.gh.y), set(c.delta2));
+        let (gix, giy, half) = (set(c.grad_i.x), set(c.grad_i.y), set(0.5));
+        let v = fl.v.as_ptr() as *const f64;
+        let grad = fl.grad_rho.as_ptr() as *const f64;
+        let mut acc = _mm512_setzero_pd();
+        let mut k0 = 0;
+        while k0 < nb.len {
+            // SAFETY: k0 < len <= LIST_CAP, so k0 + 8 <= LIST_CAP + LIST_PAD;
+            // masked-in indices are below the arrays' lengths (checked by
+            // the caller), and v holds 2 f64 per index.
+            let d = unsafe {
+                let (idx, mask) = lanes_at(nb, k0);
+                let idx2 = _mm256_slli_epi32::<1>(idx);
+                let (fw, dx, dy) = (load(&nb.f, k0), load(&nb.dx, k0), load(&nb.dy, k0));
+                let mj = gather(fl.m.as_ptr(), idx, mask);
+                let vjx = gather(v, idx2, mask);
+                let vjy = gather(v.add(1), idx2, mask);
+                let rhoj = gather(fl.rho.as_ptr(), idx, mask);
+                let inv_j = gather(fl.inv_rho.as_ptr(), idx, mask);
+                let vr = _mm512_add_pd(
+                    _mm512_mul_pd(_mm512_sub_pd(vix, vjx), dx),
+                    _mm512_mul_pd(_mm512_sub_pd(viy, vjy), dy),
+                );
+                let mut rho_ij = _mm512_sub_pd(
+                    _mm512_sub_pd(rhoi, rhoj),
+                    _mm512_add_pd(_mm512_mul_pd(ghx, dx), _mm512_mul_pd(ghy, dy)),
+                );
+                if c.renormalised {
+                    let gx = _mm512_add_pd(gix, gather(grad, idx2, mask));
+                    let gy = _mm512_add_pd(giy, gather(grad.add(1), idx2, mask));
+                    let gr = _mm512_add_pd(_mm512_mul_pd(gx, dx), _mm512_mul_pd(gy, dy));
+                    rho_ij = _mm512_sub_pd(rho_ij, _mm512_mul_pd(half, gr));
+                }
+                let conv = _mm512_mul_pd(_mm512_mul_pd(mj, fw), vr);
+                let diff = _mm512_mul_pd(
+                    _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(delta2, rho_ij), fw), mj),
+                    inv_j,
+                );
+                _mm512_maskz_mov_pd(mask, _mm512_add_pd(conv, diff))
+            };
+            acc = _mm512_add_pd(acc, d);
+            k0 += 8;
+        }
+        let mut out = [0.0; LANES];
+        // SAFETY: out holds 8 f64.
+        unsafe { _mm512_storeu_pd(out.as_mut_ptr(), acc) };
+        out
+    }
+
+    /// [`momentum_lanes`] with AVX-512F: 8 neighbours per iteration.
+    ///
+    /// # Safety
+    /// AVX-512F; every index of the block is below the arrays' lengths.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn momentum_lanes_avx512(
+        nb: &NeighborList,
+        fl: FluidView<'_>,
+        c: &MomentumI,
+    ) -> ([Real; LANES], [Real; LANES]) {
+        let set = _mm512_set1_pd;
+        let (vix, viy, rhoi, pi, inv_i) = (
+            set(c.vi.x),
+            set(c.vi.y),
+            set(c.rhoi),
+            set(c.pi),
+            set(c.inv_i),
+        );
+        let (ach, eta2, nu, eta2_nu) = (set(c.alpha_c0_h), set(c.eta2), set(c.nu), set(c.eta2_nu));
+        let (zero, two) = (_mm512_setzero_pd(), set(2.0));
+        let v = fl.v.as_ptr() as *const f64;
+        let (mut ax, mut ay) = (zero, zero);
+        let mut k0 = 0;
+        while k0 < nb.len {
+            // SAFETY: as in continuity_lanes_avx512.
+            let (cx, cy) = unsafe {
+                let (idx, mask) = lanes_at(nb, k0);
+                let idx2 = _mm256_slli_epi32::<1>(idx);
+                let (fw, dx, dy, r2) = (
+                    load(&nb.f, k0),
+                    load(&nb.dx, k0),
+                    load(&nb.dy, k0),
+                    load(&nb.r2, k0),
+                );
+                let mj = gather(fl.m.as_ptr(), idx, mask);
+                let inv_j = gather(fl.inv_rho.as_ptr(), idx, mask);
+                let rhoj = gather(fl.rho.as_ptr(), idx, mask);
+                let pj = gather(fl.p.as_ptr(), idx, mask);
+                let vx = _mm512_sub_pd(vix, gather(v, idx2, mask));
+                let vy = _mm512_sub_pd(viy, gather(v.add(1), idx2, mask));
+                let vr = _mm512_add_pd(_mm512_mul_pd(vx, dx), _mm512_mul_pd(vy, dy));
+                // min(vr, 0) as f64::min: 0 where vr is NaN (the second operand)
+                let pi_ij = _mm512_div_pd(
+                    _mm512_mul_pd(_mm512_mul_pd(ach, _mm512_min_pd(vr, zero)), two),
+                    _mm512_mul_pd(_mm512_add_pd(r2, eta2), _mm512_add_pd(rhoi, rhoj)),
+                );
+                let coef = _mm512_mul_pd(
+                    _mm512_mul_pd(
+                        mj,
+                        _mm512_sub_pd(
+                            _mm512_mul_pd(_mm512_add_pd(pi, pj), _mm512_mul_pd(inv_i, inv_j)),
+                            pi_ij,
+                        ),
+                    ),
+                    fw,
+                );
+                let lam = _mm512_div_pd(
+                    _mm512_mul_pd(
+                        _mm512_mul_pd(_mm512_mul_pd(mj, nu), _mm512_add_pd(inv_i, inv_j)),
+                        _mm512_mul_pd(r2, fw),
+                    ),
+                    _mm512_add_pd(r2, eta2_nu),
+                );
+                let cx = _mm512_sub_pd(_mm512_mul_pd(lam, vx), _mm512_mul_pd(coef, dx));
+                let cy = _mm512_sub_pd(_mm512_mul_pd(lam, vy), _mm512_mul_pd(coef, dy));
+                (_mm512_maskz_mov_pd(mask, cx), _mm512_maskz_mov_pd(mask, cy))
+            };
+            ax = _mm512_add_pd(ax, cx);
+            ay = _mm512_add_pd(ay, cy);
+            k0 += 8;
+        }
+        let (mut ox, mut oy) = ([0.0; LANES], [0.0; LANES]);
+        // SAFETY: ox and oy hold 8 f64 each.
+        unsafe {
+            _mm512_storeu_pd(ox.as_mut_ptr(), ax);
+            _mm512_storeu_pd(oy.as_mut_ptr(), ay);
+        }
+        (ox, oy)
+    }
+
+    /// [`compact`] with AVX-512F, 8 candidates per iteration.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F; `s <= e <= points.len()` and
+    /// `list.len + (e − s) <= LIST_CAP`.
+    #[target_feature(enable = "avx512f,popcnt")]
+    pub(super) unsafe fn compact_avx512(
+        xi: Vec2,
+        points: &[Vec2],
+        s: usize,
+        e: usize,
+        r2max: Real,
+        list: &mut NeighborList,
+    ) -> usize {
+        // `Vec2` (glam's DVec2) is two f64, x then y: 8 points are 16
+        // consecutive f64.
+        let base = points.as_ptr() as *const f64;
+        let xi_x = _mm512_set1_pd(xi.x);
+        let xi_y = _mm512_set1_pd(xi.y);
+        let r2max_v = _mm512_set1_pd(r2max);
+        let zero = _mm512_setzero_pd();
+        // lanes of the x and y components in the pair (lo, hi) of loads
+        let idx_x = _mm512_set_epi64(14, 12, 10, 8, 6, 4, 2, 0);
+        let idx_y = _mm512_set_epi64(15, 13, 11, 9, 7, 5, 3, 1);
+        let iota = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+        let mut n = list.len;
+        let mut k = s;
+        while k < e {
+            let cnt = (e - k).min(8);
+            // f64 lanes of the `cnt` points left: 2·cnt ≤ 16 bits
+            let lanes = ((1u32 << (2 * cnt)) - 1) as u16;
+            let in_range = ((1u32 << cnt) - 1) as u8;
+            // SAFETY: masked loads touch only the lanes of points k..k+cnt,
+            // all below e <= points.len() (masked-out lanes are not read).
+            let (lo, hi) = unsafe {
+                (
+                    _mm512_maskz_loadu_pd(lanes as u8, base.add(2 * k)),
+                    _mm512_maskz_loadu_pd((lanes >> 8) as u8, base.add(2 * k + 8)),
+                )
+            };
+            let xj = _mm512_permutex2var_pd(lo, idx_x, hi);
+            let yj = _mm512_permutex2var_pd(lo, idx_y, hi);
+            let dx = _mm512_sub_pd(xi_x, xj);
+            let dy = _mm512_sub_pd(xi_y, yj);
+            // dx·dx + dy·dy, as glam's length_squared (no FMA)
+            let r2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
+            let inside = _mm512_mask_cmp_pd_mask::<_CMP_LT_OQ>(in_range, r2, r2max_v)
+                & _mm512_cmp_pd_mask::<_CMP_GT_OQ>(r2, zero);
+            let j = _mm512_add_epi32(_mm512_set1_epi32(k as i32), iota);
+            // Compress in registers, then store all 8 lanes: a compressing
+            // store to memory is several times slower on Intel cores. The
+            // lanes past the kept ones are overwritten later or ignored.
+            // SAFETY: the stores write 8 elements from index n, and
+            // n + 8 <= LIST_CAP + LIST_PAD (n + (e − k) <= LIST_CAP holds
+            // throughout: n grows by at most cnt while k grows by cnt).
+            unsafe {
+                _mm512_storeu_pd(
+                    list.dx.as_mut_ptr().add(n),
+                    _mm512_maskz_compress_pd(inside, dx),
+                );
+                _mm512_storeu_pd(
+                    list.dy.as_mut_ptr().add(n),
+                    _mm512_maskz_compress_pd(inside, dy),
+                );
+                _mm512_storeu_pd(
+                    list.r2.as_mut_ptr().add(n),
+                    _mm512_maskz_compress_pd(inside, r2),
+                );
+                _mm256_storeu_si256(
+                    list.j.as_mut_ptr().add(n) as *mut __m256i,
+                    _mm512_castsi512_si256(_mm512_maskz_compress_epi32(inside as u16, j)),
+                );
+            }
+            n += inside.count_ones() as usize;
+            k += cnt;
+        }
+        n
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// A block of `n` neighbours of random indices below `len` and random
+    /// pair data, and fluid arrays of length `len` (deterministic from `seed`).
+    fn block(n: usize, len: usize, seed: u64) -> (NeighborList, Vec<Vec<Real>>, Vec<Vec2>) {
+        let mut st = seed | 1;
+        let mut rnd = move || {
+            st ^= st << 13;
+            st ^= st >> 7;
+            st ^= st << 17;
+            (st >> 11) as Real / (1u64 << 53) as Real
+        };
+        let mut nb = NeighborList::default();
+        for k in 0..n {
+            nb.j[k] = ((rnd() * len as Real) as usize).min(len - 1) as u32;
+            nb.dx[k] = rnd() - 0.5;
+            nb.dy[k] = rnd() - 0.5;
+            nb.r2[k] = nb.dx[k] * nb.dx[k] + nb.dy[k] * nb.dy[k];
+            nb.f[k] = -rnd() * 1e3;
+        }
+        nb.len = n;
+        nb.bound = len;
+        let arrays = (0..5)
+            .map(|a| {
+                (0..len)
+                    .map(|_| 1000.0 + 10.0 * a as Real * rnd())
+                    .collect()
+            })
+            .collect();
+        let v = (0..len)
+            .map(|_| Vec2::new(rnd() - 0.5, rnd() - 0.5))
+            .collect();
+        (nb, arrays, v)
+    }
+
+    proptest! {
+        /// The dispatched pair loops (AVX-512 where the CPU has it) give the
+        /// portable loops' lane sums bit for bit, for blocks of any length
+        /// (partial last group included) and every option.
+        #[test]
+        fn pair_loops_match_portable(
+            n in 0usize..LIST_CAP,
+            len in 1usize..300,
+            seed in any::<u64>(),
+            renormalised in any::<bool>(),
+            nu in prop_oneof![Just(0.0), 1e-6f64..1e-2],
+        ) {
+            let (nb, a, v) = block(n, len, seed);
+            let grad: Vec<Vec2> = a[4].iter().map(|&g| Vec2::new(g - 1000.0, 1000.0 - g)).collect();
+            let fl = FluidView {
+                v: &v, rho: &a[0], p: &a[1], m: &a[2], inv_rho: &a[3], grad_rho: &grad,
+            };
+            let ci = ContinuityI {
+                vi: Vec2::new(0.3, -0.2),
+                rhoi: 1003.0,
+                gh: Vec2::new(0.0, -9.81e-2),
+                delta2: 0.2,
+                renormalised,
+                grad_i: Vec2::new(1.0, 2.0),
+            };
+            let x = continuity_lanes(&nb, fl, &ci);
+            let y = continuity_lanes_portable(&nb, fl, &ci);
+            prop_assert_eq!(x.map(Real::to_bits), y.map(Real::to_bits));
+            let mi = MomentumI {
+                vi: Vec2::new(0.3, -0.2),
+                rhoi: 1003.0,
+                pi: 2.0e3,
+                inv_i: 1.0 / 1003.0,
+                alpha_c0_h: 0.02 * 60.0 * 0.01,
+                eta2: 1e-6,
+                nu,
+                eta2_nu: 1e-8,
+            };
+            let (ax, ay) = momentum_lanes(&nb, fl, &mi);
+            let (bx, by) = momentum_lanes_portable(&nb, fl, &mi);
+            prop_assert_eq!(ax.map(Real::to_bits), bx.map(Real::to_bits));
+            prop_assert_eq!(ay.map(Real::to_bits), by.map(Real::to_bits));
+        }
+    }
+
+    proptest! {
+        /// The dispatched path (AVX-512 where the CPU has it) keeps exactly
+        /// the entries of the scalar path, bit for bit, for any range and
+        /// any starting fill of the list.
+        #[test]
+        fn compact_matches_scalar(
+            pts in prop::collection::vec((-1.0f64..1.0, -1.0f64..1.0), 1..60),
+            xi in (-1.0f64..1.0, -1.0f64..1.0),
+            r in 0.01f64..1.5,
+            s_frac in 0.0f64..1.0,
+            fill in 0usize..40,
+        ) {
+            let pts: Vec<Vec2> = pts.into_iter().map(|(a, b)| Vec2::new(a, b)).collect();
+            let xi = Vec2::new(xi.0, xi.1);
+            // one candidate coincident with xi (r² = 0 is left out)
+            let mut pts = pts;
+            pts.push(xi);
+            let s = ((pts.len() as f64 * s_frac) as usize).min(pts.len());
+            let e = pts.len();
+            let mut a = NeighborList::default();
+            let mut b = NeighborList::default();
+            a.len = fill;
+            b.len = fill;
+            let na = compact(xi, &pts, s, e, r * r, &mut a);
+            let nb = compact_scalar(xi, &pts, s, e, r * r, &mut b);
+            prop_assert_eq!(na, nb);
+            for k in fill..na {
+                prop_assert_eq!(a.j[k], b.j[k]);
+                prop_assert_eq!(a.dx[k].to_bits(), b.dx[k].to_bits());
+                prop_assert_eq!(a.dy[k].to_bits(), b.dy[k].to_bits());
+                prop_assert_eq!(a.r2[k].to_bits(), b.r2[k].to_bits());
+                prop_assert!(a.r2[k] > 0.0 && a.r2[k] < r * r);
+            }
+        }
+    }
+}
