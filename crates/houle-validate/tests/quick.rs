@@ -102,13 +102,10 @@ fn hydrostatic_dfsph() {
     check_except("hydrostatic-dfsph", &[("error ratio", 1.3)]);
 }
 
-/// dfsph on the dam break: stable up to the surge's impact on the far
-/// wall (T ≈ 3.1 at H/dx = 40), where the Jacobi solve does not converge
-/// within its iterations and the run blows up (energy rise, wall
-/// crossings); not yet a passing case. The front before the impact is
-/// tested in crates/houle-scene/tests/dfsph.rs.
+/// dfsph on the dam break: every metric of the wcsph case (the surge front
+/// after the fitted release delay, no wall crossing, no energy rise), at
+/// a mean time step about 14 times wcsph's.
 #[test]
-#[ignore = "dfsph blows up at the dam-break impact on the far wall (known, open)"]
 fn dam_break_dfsph() {
     check("dam-break-dfsph");
 }

@@ -12,9 +12,11 @@
 //!
 //! ```text
 //! a_i = g + a_i^visc(x, v, ρ)                          (non-pressure forces)
-//! dt  = min(dt_max, cfl·h/|v|max, cfl·sqrt(h/|a|max), cfl·h²/(2ν_eff))
+//! dt_free = min(dt_max, cfl·h/|v|max, cfl·sqrt(h/|a|max), cfl·h²/(2ν_eff))
+//! dt  = dt_free, split towards the caller's boundary   (no slivers)
 //! v*  = v + dt·a
 //! constant-density solver on v* (warm-started)         (Alg. 3)
+//! v* limited at the tank wall planes                    (WALL_GAP)
 //! x  ← x + dt·v*                                        (domain applied)
 //! neighbour grid rebuilt, particles reordered by cell
 //! ρ_i, α_i at the new positions
@@ -26,35 +28,53 @@
 //!
 //! ```text
 //! ρ_i = Σ_j m_j W_ij + Σ_b ψ_b W_ib
-//! α_i = ρ_i / (|Σ_j m_j ∇W_ij + Σ_b ψ_b ∇W_ib|² + Σ_j |m_j ∇W_ij|²)
+//! α_i = ρ_i / (|Σ_j m_j ∇W_ij + 2 Σ_b ψ_b ∇W_ib|² + Σ_j |m_j ∇W_ij|²)
 //! ```
 //!
 //! Both solvers find a stiffness κ_i (a pressure per density, m²/s²: the
 //! pressure is `p_i = ρ_i κ_i`) and change the velocities by the symmetric
-//! pressure acceleration, the walls mirroring the fluid's pressure (Akinci
-//! et al. 2012):
+//! pressure acceleration, the walls with a stiffness κ_b extrapolated from
+//! the fluid (Adami et al. 2012, with the hydrostatic offset in the
+//! constant-density solve) and a ghost velocity `v_g,b` that mirrors the
+//! fluid's (Akinci et al. 2012's mirrored pressure, made two-sided):
 //!
 //! ```text
-//! Δv_i = −dt·(Σ_j m_j (κ_i/ρ_i + κ_j/ρ_j) ∇W_ij + Σ_b ψ_b (κ_i/ρ_i) ∇W_ib)
-//! Dρ_i/Dt = Σ_j m_j (v_i − v_j)·∇W_ij + Σ_b ψ_b (v_i − v_b)·∇W_ib
+//! Δv_i = −dt·(Σ_j m_j (κ_i/ρ_i + κ_j/ρ_j) ∇W_ij + Σ_b ψ_b (κ_i/ρ_i + κ_b/ρ0) ∇W_ib)
+//! Dρ_i/Dt = Σ_j m_j (v_i − v_j)·∇W_ij + Σ_b ψ_b (v_i − v_g,b)·∇W_ib
 //! ```
 //!
-//! The wall velocity `v_b` (a moving lid or floor) enters the density rate,
-//! so moving walls drive the flow through the pressure. Each Jacobi
-//! iteration adds
+//! The wall velocity (a moving lid or floor) enters the ghost velocity and
+//! so the density rate: moving walls drive the flow through the pressure.
+//! Each Jacobi iteration adds
 //!
-//! - constant density: `Δκ_i = α_i·max(ρ_i + dt·Dρ_i/Dt − ρ0, 0)/dt²`, until
-//!   the mean of `max(ρ* − ρ0, 0)/ρ0` is below `max_density_error` (at least
-//!   two iterations);
-//! - divergence-free: `Δκ_i = α_i·max(Dρ_i/Dt, 0)/dt`, until the mean of
-//!   `max(Dρ/Dt, 0)·dt/ρ0` is below `max_divergence_error` (at least one).
+//! - constant density: `Δκ_i = ω·α_i·(ρ*_i − ρ0)/dt²` with the predicted
+//!   compression `ρ*_i − ρ0 = (ρ_i − ρ0)·s + dt·Dρ_i/Dt`, until the mean
+//!   residual is below `max_density_error` (at least two iterations);
+//!   `s = min(1, 2·dt/dt_free)` is 1 but for a step much shorter than the
+//!   flow allows (an output time a sliver away), which then removes only
+//!   its share of the compression the last step left: all of it within a
+//!   few microseconds takes a pressure of 10⁶ Pa and throws the fluid
+//!   apart;
+//! - divergence-free: `Δκ_i = ω·α_i·Dρ_i/Dt/dt`, until the mean of
+//!   `max(Dρ/Dt, 0)·dt/ρ0` is below `max_divergence_error` (at least one);
+//!   particles with fewer than half the lattice's neighbours
+//!   ([`MIN_NEIGHBORS`]: splashes, thin jets) have no source.
 //!
-//! Clamping the sources at zero means the fluid bears no tension: a free
-//! surface (where the summation density is low) is never pulled together.
-//! Both solvers start from half the κ of the previous step, where the fluid
-//! is being compressed (warm start, as SPlisHSPlasH does): the iterations
-//! only ever add to κ, so a full warm start would ratchet the pressure up
-//! step after step (the hydrostatic tank then blows up within 0.1 s).
+//! Projecting κ ≥ 0 means the fluid bears no tension: a free surface
+//! (where the summation density is low) is never pulled together. Both
+//! solvers start from half the κ of the previous step, only where the
+//! fluid is still being compressed at the start of the solve (source > 0;
+//! warm start, as SPlisHSPlasH does): a stiffness left over from a contact
+//! that has ended would push the particles apart again.
+//!
+//! The step `dt_free` the limits allow is split towards the caller's
+//! `dt_max` (an output time): when the boundary is less than two free steps
+//! away the interval is halved, so that no step is shorter than half the
+//! free one unless the interval is.
+//!
+//! The tank walls are also a unilateral constraint on the velocity before
+//! the drift ([`WALL_GAP`]): a lone particle, which the wall pressure does
+//! not hold, stops a quarter of dx short of the wall plane.
 //!
 //! The summation density of the initial square lattice is not exactly ρ0
 //! (1.005·ρ0 for Wendland C2 at h = 1.5·dx): every kernel sum is divided by
@@ -72,6 +92,7 @@
 //! divergence-free solver.
 
 use super::{BodyForce, Model, ModelKind};
+use crate::domain::Side;
 use crate::kernel::{Kernel, KernelKind};
 use crate::params::{ParamDecl, ParamSet};
 use crate::particles::PermuteScratch;
@@ -166,6 +187,8 @@ struct Coeffs {
     no_slip: bool,
     /// Smallest accepted denominator of α_i.
     alpha_eps: Real,
+    /// Fewest neighbours for which the divergence-free solver acts.
+    min_neighbors: u32,
 }
 
 impl Coeffs {
@@ -196,6 +219,29 @@ const OMEGA: Real = 0.5;
 /// hydrostatic tank then keeps ~1 J/m of kinetic energy; half of it lets
 /// the noise decay (1e-2 J/m, 1.4 % RMS pressure error at H/dx = 40).
 const WARM_START: Real = 0.5;
+
+/// Share of the lattice's neighbour count (24 at h = 1.5·dx) below which
+/// a particle is left out of the divergence-free solve (its source is
+/// zero). A splashed particle or a thin jet has too few neighbours for its
+/// density rate to mean anything: near a wall whose samples see other
+/// fluid (their ghost velocity is that fluid's), the solve gave such a
+/// particle tens of m/s and the dam break blew up after the surge hit the
+/// ceiling. SPlisHSPlasH, Bender & Koschier's reference code, skips
+/// particles with fewer than 7 neighbours in 2D (20 in 3D) for the same
+/// reason. Half keeps the particles of a flat free surface (14 of 24) in
+/// the solve: the hydrostatic tank's error is then unchanged.
+const MIN_NEIGHBORS: Real = 0.5;
+
+/// Closest approach to a tank wall plane in one step, as a fraction of dx.
+///
+/// A lone particle (a splash) has a summation density well below ρ0 even
+/// on the wall plane (its own share, 1/4 of ρ0 at h = 1.5·dx, plus half a
+/// wall's), so the wall pressure never holds it and it would fly through
+/// the wall. Before the drift, the normal velocity towards each tank wall
+/// plane is limited so that the particle stops `WALL_GAP·dx` short of it
+/// (an inelastic contact: it only removes energy, and it does not act on
+/// fluid the wall pressure holds, which rests dx/2 from the plane).
+const WALL_GAP: Real = 0.25;
 
 /// Which pressure solver an iteration serves.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -229,6 +275,9 @@ pub struct Dfsph {
     wall_dk: Vec<Real>,
     /// Per wall particle: ghost velocity `2v_w − Σ_f v_f W_bf/Σ_f W_bf`.
     wall_vg: Vec<Vec2>,
+    /// Fluid and wall neighbours of each particle (itself excluded) at the
+    /// current positions.
+    neighbors: Vec<u32>,
     /// α must be recomputed before the next step (restored state).
     stale_alpha: bool,
     tmp: Vec<Real>,
@@ -253,6 +302,7 @@ impl Dfsph {
             wall_k: Vec::new(),
             wall_dk: Vec::new(),
             wall_vg: Vec::new(),
+            neighbors: Vec::new(),
             stale_alpha: true,
             tmp: Vec::new(),
             permute: PermuteScratch::default(),
@@ -286,6 +336,22 @@ impl Dfsph {
         sum
     }
 
+    /// Neighbours of a particle inside the square lattice of spacing dx
+    /// (itself excluded): 24 at h = 1.5·dx.
+    fn lattice_count(k: &Kernel, dx: Real) -> u32 {
+        let n = (k.support() / dx).ceil() as i64 + 1;
+        let mut count = 0;
+        for j in -n..=n {
+            for i in -n..=n {
+                let r = Vec2::new(i as Real, j as Real).length() * dx;
+                if (i, j) != (0, 0) && r < k.support() {
+                    count += 1;
+                }
+            }
+        }
+        count
+    }
+
     fn coeffs(&self, s: &State) -> Coeffs {
         let k = self.kernel_of(s);
         let h = k.h;
@@ -302,6 +368,7 @@ impl Dfsph {
             alpha: self.params.real("alpha"),
             no_slip: self.params.choice("walls") == "no-slip",
             alpha_eps: 1e-9 * (rho0 / h) * (rho0 / h),
+            min_neighbors: (MIN_NEIGHBORS * Self::lattice_count(&k, s.dx) as Real).ceil() as u32,
         }
     }
 
@@ -410,6 +477,7 @@ impl Dfsph {
                     sum_grad += c.grad(x_iw, r) * (2.0 * b.m[w]);
                 }
             });
+
             let denom = sum_grad.length_squared() + sum_sq;
             *rho = rhoi;
             *alpha = if denom > c.alpha_eps {
@@ -417,6 +485,13 @@ impl Dfsph {
             } else {
                 0.0
             };
+        });
+        self.neighbors.resize(fluid.len(), 0);
+        par::fill(&mut self.neighbors, |i| {
+            let mut n = 0;
+            grid.for_each_neighbor(fx[i], fx, |_, _, r2| n += u32::from(r2 > 0.0));
+            bgrid.for_each_neighbor(fx[i], &b.x, |_, _, r2| n += u32::from(r2 > 0.0));
+            n
         });
     }
 
@@ -592,11 +667,34 @@ impl Dfsph {
         });
     }
 
+    /// Sources of a solve at the current velocities into `src`: the
+    /// predicted compression `(ρ_i − ρ0)·share + dt·Dρ_i/Dt` (constant
+    /// density; `share` < 1 when the step is much shorter than the free
+    /// one, so that a sliver of a step does not remove all the compression
+    /// left by the last one), or the density rate `Dρ_i/Dt` (divergence-free;
+    /// zero for a particle with fewer than `min_neighbors` neighbours).
+    fn sources(&mut self, c: &Coeffs, s: &State, dt: Real, share: Real, which: Solver) {
+        self.wall_velocity(c, s);
+        Self::rate_pass(c, s, &self.wall_vg, &mut self.src);
+        let rho = &s.fluid.rho;
+        let nbrs = &self.neighbors;
+        match which {
+            Solver::Density => par::for_each(&mut self.src, |i, e| {
+                *e = (rho[i] - c.rho0) * share + dt * *e;
+            }),
+            Solver::Divergence => par::for_each(&mut self.src, |i, e| {
+                if nbrs[i] < c.min_neighbors {
+                    *e = 0.0;
+                }
+            }),
+        }
+    }
+
     /// One pressure solve on the current velocities (Bender & Koschier
     /// 2017, Algorithms 2 and 3) as a projected, relaxed Jacobi iteration
     /// on the total stiffness (κ ≥ 0: no tension); returns the iterations
     /// taken.
-    fn solve(&mut self, s: &mut State, dt: Real, t: Real, which: Solver) -> u32 {
+    fn solve(&mut self, s: &mut State, dt: Real, dt_free: Real, t: Real, which: Solver) -> u32 {
         let c = self.coeffs(s);
         let n = s.fluid.len();
         if n == 0 {
@@ -623,22 +721,26 @@ impl Dfsph {
             Solver::Density => &mut self.kappa,
             Solver::Divergence => &mut self.kappa_v,
         });
-        for k in warm.iter_mut() {
-            *k *= WARM_START;
-        }
-        // warm start: the stiffness of the last step, and the walls'
         self.wall_geometry(&c, s, g);
+        let share = (2.0 * dt / dt_free).min(1.0);
+        // warm start: the stiffness of the last step where the fluid is
+        // still being compressed, and the walls'
+        self.sources(&c, s, dt, share, which);
+        {
+            let src = &self.src;
+            par::for_each(&mut warm, |i, k| {
+                *k = if src[i] > 0.0 { WARM_START * *k } else { 0.0 };
+            });
+        }
         self.wall_stiffness(&c, s, &warm);
-        if warm.iter().chain(&self.wall_dk).any(|&k| k != 0.0) {
+        let warmed = warm.iter().chain(&self.wall_dk).any(|&k| k != 0.0);
+        if warmed {
             Self::apply_pass(&c, s, &warm, &self.wall_dk, dt);
         }
         let mut iter = 0;
         loop {
-            self.wall_velocity(&c, s);
-            Self::rate_pass(&c, s, &self.wall_vg, &mut self.src);
-            if which == Solver::Density {
-                let rho = &s.fluid.rho;
-                par::for_each(&mut self.src, |i, e| *e = rho[i] + dt * *e - c.rho0);
+            if warmed || iter > 0 {
+                self.sources(&c, s, dt, share, which);
             }
             // Mean complementarity residual, summed in index order
             // (deterministic): |r| where κ > 0, compression r⁺ where κ = 0.
@@ -701,6 +803,32 @@ impl Dfsph {
         });
     }
 
+    /// The tank walls as a unilateral velocity constraint (see
+    /// [`WALL_GAP`]): `v·n ≥ −max(d − gap, 0)/dt` for every walled side
+    /// (`d` the distance from its plane into the fluid, `n` its inward
+    /// normal), except in an opening or its outflow cone.
+    fn wall_contact(s: &mut State, dt: Real) {
+        let d = &s.domain;
+        let gap = WALL_GAP * s.dx;
+        let x = &s.fluid.x;
+        par::for_each(&mut s.fluid.v, |i, v| {
+            let xi = x[i];
+            let sides = [
+                (Side::Left, xi.x - d.min.x, xi.y, Vec2::X, !d.periodic_x),
+                (Side::Right, d.max.x - xi.x, xi.y, -Vec2::X, !d.periodic_x),
+                (Side::Bottom, xi.y - d.min.y, xi.x, Vec2::Y, true),
+                (Side::Top, d.max.y - xi.y, xi.x, -Vec2::Y, d.closed_top),
+            ];
+            for (side, dist, along, n, walled) in sides {
+                let allowed = -(dist - gap).max(0.0) / dt;
+                let vn = v.dot(n);
+                if walled && vn < allowed && !d.in_outflow(side, along, -dist) {
+                    *v += n * (allowed - vn);
+                }
+            }
+        });
+    }
+
     /// Everything from scratch at the current positions: grid, reorder,
     /// density, α, no warm start.
     fn prepare(&mut self, s: &mut State) {
@@ -710,13 +838,15 @@ impl Dfsph {
         self.stale_alpha = false;
     }
 
-    fn next_dt(&self, s: &State, dt_max: Real) -> Real {
+    /// The step the stability limits allow,
+    /// `min(dt_max, cfl·h/|v|max, cfl·sqrt(h/|a|max), cfl·h²/(2ν_eff))`.
+    fn free_dt(&self, s: &State) -> Real {
         let h = self.kernel_of(s).h;
         let cfl = self.params.real("cfl");
         let f = &s.fluid;
         let vmax = par::max_of(f.len(), |i| f.v[i].length());
         let amax = par::max_of(f.len(), |i| f.a[i].length());
-        let mut dt = self.params.real("dt_max").min(dt_max);
+        let mut dt = self.params.real("dt_max");
         if vmax > 0.0 {
             dt = dt.min(cfl * h / vmax);
         }
@@ -729,6 +859,22 @@ impl Dfsph {
             dt = dt.min(0.5 * cfl * h * h / nu);
         }
         dt
+    }
+
+    /// The step to take towards a boundary `dt_max` away (an output time):
+    /// the free step `dt_free`, or `dt_max` itself when it is shorter, or
+    /// half of `dt_max` when the free step would leave a sliver shorter
+    /// than itself before the boundary. No step is then shorter than half
+    /// the free one unless the interval itself is.
+    fn split_dt(dt_free: Real, dt_max: Real) -> Real {
+        if dt_max <= dt_free * (1.0 + 1e-6) {
+            // (up to rounding in the sum of earlier steps)
+            dt_max
+        } else if dt_max < 2.0 * dt_free {
+            0.5 * dt_max
+        } else {
+            dt_free
+        }
     }
 }
 
@@ -755,7 +901,7 @@ impl Model for Dfsph {
         for p in s.fluid.p.iter_mut() {
             *p = 0.0;
         }
-        s.dt = self.next_dt(s, Real::INFINITY);
+        s.dt = self.free_dt(s);
     }
     fn step(&mut self, s: &mut State, dt_max: Real) -> Real {
         let mut lap = Lap::start();
@@ -769,18 +915,20 @@ impl Model for Dfsph {
         lap.lap(&mut s.timers.density);
         let t = s.time;
         self.nonpressure_pass(s, t);
-        let dt = self.next_dt(s, dt_max);
+        let dt_free = self.free_dt(s);
+        let dt = Self::split_dt(dt_free, dt_max);
         {
             let f = &mut s.fluid;
             for i in 0..f.len() {
                 f.v[i] += f.a[i] * dt;
             }
         }
-        let it_rho = self.solve(s, dt, t, Solver::Density);
+        let it_rho = self.solve(s, dt, dt_free, t, Solver::Density);
         let rho0 = s.material.rho0;
         for (p, k) in s.boundary.p.iter_mut().zip(&self.wall_k) {
             *p = rho0 * k;
         }
+        Self::wall_contact(s, dt);
         lap.lap(&mut s.timers.forces);
         {
             let f = &mut s.fluid;
@@ -796,7 +944,7 @@ impl Model for Dfsph {
         lap.lap(&mut s.timers.neighbors);
         self.density_alpha(s);
         lap.lap(&mut s.timers.density);
-        let it_div = self.solve(s, dt, t + dt, Solver::Divergence);
+        let it_div = self.solve(s, dt, dt_free, t + dt, Solver::Divergence);
         {
             // pressure p = ρ(κ + κ^v); walls ρ0(κ_b + κ_b^v); the density
             // rate left by the divergence-free solver (its last residual)
