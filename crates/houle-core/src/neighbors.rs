@@ -140,8 +140,8 @@ impl Grid {
         for (k, o) in self.order.iter_mut().enumerate() {
             *o = k as u32;
         }
-        // cell_of is indexed by particle: after the permutation it is sorted.
-        self.cell_of.sort_unstable();
+        // (cell_of, indexed by particle, is stale now; only `rebuild` reads
+        // it, after recomputing it)
         self.sorted = true;
     }
 

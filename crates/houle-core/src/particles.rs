@@ -80,6 +80,20 @@ impl Fluid {
         apply(&mut self.id, order, &mut scratch.u);
     }
 
+    /// Release the spare capacity of every array (vectors grown by `push`
+    /// hold up to twice their length).
+    pub fn shrink_to_fit(&mut self) {
+        self.x.shrink_to_fit();
+        self.v.shrink_to_fit();
+        self.a.shrink_to_fit();
+        self.x0.shrink_to_fit();
+        self.rho.shrink_to_fit();
+        self.drho.shrink_to_fit();
+        self.p.shrink_to_fit();
+        self.m.shrink_to_fit();
+        self.id.shrink_to_fit();
+    }
+
     /// Keep only particles where `keep[i]` is true (one mask for every array).
     pub fn retain(&mut self, keep: &[bool]) {
         fn apply<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {

@@ -214,6 +214,11 @@ impl State {
         let (gmin, gmax) = Self::grid_box(&domain, radius);
         let grid = Grid::new(gmin, gmax, radius, domain.period_x());
         let bgrid = grid.clone();
+        // the scene builders push particles one by one: drop the spare
+        // capacity (up to as much again) that this leaves (the boundary is
+        // reallocated at its length when sorted)
+        let mut fluid = fluid;
+        fluid.shrink_to_fit();
         let mut s = State {
             fluid,
             boundary,
