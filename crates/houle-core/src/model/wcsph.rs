@@ -487,7 +487,8 @@ simd::multiversion! {
     fn continuity_at(ctx: &PassCtx<'_>, nb: &mut NeighborList, i: usize) -> Real {
         let PassCtx {
             c, hydro, x: fx, v: fv, rho: frho, m: fm, inv_rho, grad_rho, b, ..
-        } = *ctx;
+        } = ctx;
+        let hydro = *hydro;
         let (xi, vi, rhoi) = (fx[i], fv[i], frho[i]);
         // dρ_i/dt = Σ_j m_j v_ij·∇W_ij
         //         + δ h c0 Σ_j 2(ρ_i − ρ_j − ρ^H_ij)(x_ij·∇W_ij)/r² m_j/ρ_j
@@ -525,7 +526,7 @@ simd::multiversion! {
     fn momentum_at(ctx: &PassCtx<'_>, nb: &mut NeighborList, i: usize) -> Vec2 {
         let PassCtx {
             c, x: fx, v: fv, rho: frho, p: fp, m: fm, inv_rho, b, ..
-        } = *ctx;
+        } = ctx;
         let (xi, vi, rhoi, pi, inv_i) = (fx[i], fv[i], frho[i], fp[i], inv_rho[i]);
         let a = ctx.body + ctx.domain.contact(xi, c.contact_range) * c.contact_accel;
         // a_i = g − Σ_j m_j ((p_i + p_j)/(ρ_i ρ_j) + Π_ij) ∇W_ij
