@@ -58,14 +58,18 @@
 //! - divergence-free: `Δκ_i = ω·α_i·Dρ_i/Dt/dt`, until the mean of
 //!   `max(Dρ/Dt, 0)·dt/ρ0` is below `max_divergence_error` (at least one);
 //!   particles with fewer than half the lattice's neighbours
-//!   ([`MIN_NEIGHBORS`]: splashes, thin jets) have no source.
+//!   (`MIN_NEIGHBORS`: splashes, thin jets) have no source.
 //!
 //! Projecting κ ≥ 0 means the fluid bears no tension: a free surface
 //! (where the summation density is low) is never pulled together. Both
-//! solvers start from half the κ of the previous step, only where the
-//! fluid is still being compressed at the start of the solve (source > 0;
-//! warm start, as SPlisHSPlasH does): a stiffness left over from a contact
-//! that has ended would push the particles apart again.
+//! solvers start from half the κ of the previous step (warm start; see
+//! `WARM_START`), but for the particles left out of the divergence-free
+//! solve, which start from zero: a stiffness left from a contact that has
+//! ended would push a splash on. Starting only where the fluid is still
+//! compressed at the start of the solve (source > 0), as SPlisHSPlasH
+//! does, left the hydrostatic tank under-converged at H/dx = 80 (the
+//! constant-density solve then hit its 100 iterations; RMS pressure error
+//! 29 % against 2.6 %), and the dam break does not need it.
 //!
 //! The step `dt_free` the limits allow is split towards the caller's
 //! `dt_max` (an output time): when the boundary is less than two free steps
@@ -73,7 +77,7 @@
 //! free one unless the interval is.
 //!
 //! The tank walls are also a unilateral constraint on the velocity before
-//! the drift ([`WALL_GAP`]): a lone particle, which the wall pressure does
+//! the drift (`WALL_GAP`): a lone particle, which the wall pressure does
 //! not hold, stops a quarter of dx short of the wall plane.
 //!
 //! The summation density of the initial square lattice is not exactly ρ0
@@ -723,25 +727,25 @@ impl Dfsph {
         });
         self.wall_geometry(&c, s, g);
         let share = (2.0 * dt / dt_free).min(1.0);
-        // warm start: the stiffness of the last step where the fluid is
-        // still being compressed, and the walls'
-        self.sources(&c, s, dt, share, which);
+        // warm start: the stiffness of the last step (none for a particle
+        // left out of the divergence-free solve), and the walls'
         {
-            let src = &self.src;
+            let (nbrs, div) = (&self.neighbors, which == Solver::Divergence);
             par::for_each(&mut warm, |i, k| {
-                *k = if src[i] > 0.0 { WARM_START * *k } else { 0.0 };
+                *k = if div && nbrs[i] < c.min_neighbors {
+                    0.0
+                } else {
+                    WARM_START * *k
+                };
             });
         }
         self.wall_stiffness(&c, s, &warm);
-        let warmed = warm.iter().chain(&self.wall_dk).any(|&k| k != 0.0);
-        if warmed {
+        if warm.iter().chain(&self.wall_dk).any(|&k| k != 0.0) {
             Self::apply_pass(&c, s, &warm, &self.wall_dk, dt);
         }
         let mut iter = 0;
         loop {
-            if warmed || iter > 0 {
-                self.sources(&c, s, dt, share, which);
-            }
+            self.sources(&c, s, dt, share, which);
             // Mean complementarity residual, summed in index order
             // (deterministic): |r| where κ > 0, compression r⁺ where κ = 0.
             let mut sum = 0.0;
@@ -804,7 +808,7 @@ impl Dfsph {
     }
 
     /// The tank walls as a unilateral velocity constraint (see
-    /// [`WALL_GAP`]): `v·n ≥ −max(d − gap, 0)/dt` for every walled side
+    /// `WALL_GAP`): `v·n ≥ −max(d − gap, 0)/dt` for every walled side
     /// (`d` the distance from its plane into the fluid, `n` its inward
     /// normal), except in an opening or its outflow cone.
     fn wall_contact(s: &mut State, dt: Real) {

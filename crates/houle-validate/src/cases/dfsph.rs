@@ -36,7 +36,7 @@ fn hydrostatic_case(mode: Mode) -> Result<Output, CaseError> {
 /// The `dam-break` case (resolutions, sampling, metrics, tolerances, the
 /// release delay) on
 /// `scenes/dam-break-dfsph.toml`: the same scene with `kind = "dfsph"`
-/// (not a bundled preset while the model fails at the impact).
+/// (a scene file, not a bundled preset).
 fn dam_break_case(mode: Mode) -> Result<Output, CaseError> {
     dam_break::front_case(
         mode,
