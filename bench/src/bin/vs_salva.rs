@@ -27,6 +27,7 @@
 use clap::Parser;
 use houle_core::probes::{Probe, ProbeKind};
 use houle_core::{ModelKind, World};
+use houle_validate::cases::{best_delay, mean_abs_dz};
 use houle_validate::refdata::{self, interpolate, points};
 use salva2d::LiquidWorld;
 use salva2d::math::Vector;
@@ -105,11 +106,20 @@ fn spacing_for(n: usize) -> f64 {
     1.0 / (n as f64 / 2.0).sqrt().round().max(1.0)
 }
 
-/// The dam-break preset at spacing `dx` with `model`.
+/// The dam-break scene of `model` (tuned parameters): the `dam-break`
+/// preset for wcsph, scenes/dam-break-dfsph.toml for dfsph.
+const DFSPH_SCENE: &str = include_str!("../../../scenes/dam-break-dfsph.toml");
+
+/// The dam-break scene at spacing `dx` with `model` (its own scene file's
+/// parameters where it has one, else the model's defaults).
 fn houle_world(model: ModelKind, dx: f64) -> Result<World, String> {
-    let preset = houle_scene::preset("dam-break").ok_or("no dam-break preset")?;
-    let file = "preset dam-break";
-    let mut sc = houle_scene::load_str(file, preset.toml, &[format!("domain.dx={dx}")])
+    let (file, text) = if model == ModelKind::Dfsph {
+        ("scenes/dam-break-dfsph.toml", DFSPH_SCENE)
+    } else {
+        let preset = houle_scene::preset("dam-break").ok_or("no dam-break preset")?;
+        ("preset dam-break", preset.toml)
+    };
+    let mut sc = houle_scene::load_str(file, text, &[format!("domain.dx={dx}")])
         .map_err(|e| e.to_string())?;
     if sc.model.get("kind").and_then(|v| v.as_str()) != Some(model.name()) {
         let mut t = toml::Table::new();
@@ -347,20 +357,6 @@ fn run_salva(args: &Args, dx: f64, threads: usize) -> Result<Run, String> {
     })
 }
 
-/// Mean |Z_sim − Z_ref| over the reference points with T ≤ `t_max`.
-fn mean_abs_dz(sim: &[(f64, f64)], reference: &[(f64, f64)], t_max: f64) -> f64 {
-    let d: Vec<f64> = reference
-        .iter()
-        .filter(|p| p.0 <= t_max)
-        .filter_map(|&(t, z)| interpolate(sim, t).map(|zs| (zs - z).abs()))
-        .collect();
-    if d.is_empty() {
-        f64::NAN
-    } else {
-        d.iter().sum::<f64>() / d.len() as f64
-    }
-}
-
 fn load_average() -> Option<f64> {
     std::fs::read_to_string("/proc/loadavg")
         .ok()?
@@ -444,6 +440,8 @@ fn main() -> ExitCode {
                 "front_end_m": r.front.last().map(|p| p.1 * A),
                 "z_at_t3": interpolate(&r.front, 3.0),
                 "mean_abs_dz_mm1952_t_le_3": mean_abs_dz(&r.front, &mm, 3.0),
+                "release_delay_t": best_delay(&r.front, &mm, 3.0, 1.0).0,
+                "mean_abs_dz_mm1952_t_le_3_after_delay": best_delay(&r.front, &mm, 3.0, 1.0).1,
                 "escaped": r.escaped,
                 "note": r.note,
             })
@@ -479,7 +477,7 @@ fn main() -> ExitCode {
             z_mm_end.map_or("n/a".into(), |z| format!("{z:.3}")),
         );
         println!(
-            "{:<16} {:>3} {:>7} {:>7} {:>10} {:>9} {:>11} {:>8} {:>8} {:>10} {:>5}",
+            "{:<16} {:>3} {:>7} {:>7} {:>10} {:>9} {:>11} {:>8} {:>8} {:>10} {:>13} {:>5}",
             "code",
             "thr",
             "N",
@@ -490,11 +488,13 @@ fn main() -> ExitCode {
             "Z(T=3)",
             "front",
             "|dZ| T<=3",
+            "delayed (dT)",
             "esc"
         );
         for r in &runs {
+            let (delay, dz_delayed) = best_delay(&r.front, &mm, 3.0, 1.0);
             println!(
-                "{:<16} {:>3} {:>7} {:>7} {:>10.3e} {:>9.2} {:>11.3e} {:>8.3} {:>8.3} {:>10.3} {:>5}",
+                "{:<16} {:>3} {:>7} {:>7} {:>10.3e} {:>9.2} {:>11.3e} {:>8.3} {:>8.3} {:>10.3} {:>6.3} ({:.3}) {:>5}",
                 r.code,
                 r.threads,
                 r.n,
@@ -505,6 +505,8 @@ fn main() -> ExitCode {
                 interpolate(&r.front, 3.0).unwrap_or(f64::NAN),
                 r.front.last().map_or(f64::NAN, |p| p.1 * A),
                 mean_abs_dz(&r.front, &mm, 3.0),
+                dz_delayed,
+                delay,
                 r.escaped,
             );
         }

@@ -26,6 +26,7 @@ pub mod fields;
 pub mod kernel;
 pub mod model;
 pub mod neighbors;
+pub mod pairs;
 pub mod par;
 pub mod params;
 pub mod particles;

@@ -82,3 +82,50 @@ pub fn max_of<F: Fn(usize) -> f64 + Sync + Send>(n: usize, f: F) -> f64 {
         (0..n).map(f).fold(0.0, f64::max)
     }
 }
+
+/// Fill variable-length segments in parallel: particle `i` owns
+/// `a[start[i]..start[i + 1]]` and the same range of `b`, and
+/// `f(i, seg_a, seg_b)` fills them. `start` is non-decreasing, starts at 0
+/// and ends at `a.len() == b.len()`. Each segment depends only on its own
+/// `i`, so the result is the same for any number of threads; the split is
+/// recursive (no allocation).
+pub fn fill_segments<A: Send, B: Send, F: Fn(usize, &mut [A], &mut [B]) + Sync + Send>(
+    start: &[u32],
+    a: &mut [A],
+    b: &mut [B],
+    f: F,
+) {
+    fn rec<A: Send, B: Send, F: Fn(usize, &mut [A], &mut [B]) + Sync + Send>(
+        lo: usize,
+        hi: usize,
+        start: &[u32],
+        a: &mut [A],
+        b: &mut [B],
+        f: &F,
+    ) {
+        #[cfg(feature = "parallel")]
+        {
+            if hi - lo > 256 {
+                let mid = lo + (hi - lo) / 2;
+                let cut = (start[mid] - start[lo]) as usize;
+                let (al, ar) = a.split_at_mut(cut);
+                let (bl, br) = b.split_at_mut(cut);
+                rayon::join(
+                    || rec(lo, mid, start, al, bl, f),
+                    || rec(mid, hi, start, ar, br, f),
+                );
+                return;
+            }
+        }
+        let base = start[lo] as usize;
+        for i in lo..hi {
+            let (s, e) = (start[i] as usize - base, start[i + 1] as usize - base);
+            f(i, &mut a[s..e], &mut b[s..e]);
+        }
+    }
+    let n = start.len().saturating_sub(1);
+    assert!(n == 0 || (start[0] == 0 && start[n] as usize == a.len() && a.len() == b.len()));
+    if n > 0 {
+        rec(0, n, start, a, b, &f);
+    }
+}

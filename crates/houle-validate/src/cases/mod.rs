@@ -12,6 +12,10 @@ mod hydrostatic;
 mod sloshing;
 mod torricelli;
 
+/// The dam-break front metrics, for benchmarks that judge another code's
+/// front the same way.
+pub use dam_break::{MAX_DELAY, best_delay, mean_abs_dz};
+
 /// Every case, in report order.
 pub static ALL: &[Case] = &[
     free_fall::CASE,
