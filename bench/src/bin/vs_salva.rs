@@ -73,6 +73,10 @@ struct Args {
     /// Layers of salva2d wall particles (spaced dx/2; extra layers go outward).
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=8))]
     salva_wall_layers: u32,
+    /// Extra `key=value` settings for houle's scene (as `houle run --set`),
+    /// e.g. `model.max_density_error=0.5`; repeatable.
+    #[arg(long = "houle-set")]
+    houle_set: Vec<String>,
     /// Skip salva2d (houle only).
     #[arg(long)]
     no_salva: bool,
@@ -112,14 +116,16 @@ const DFSPH_SCENE: &str = include_str!("../../../scenes/dam-break-dfsph.toml");
 
 /// The dam-break scene at spacing `dx` with `model` (its own scene file's
 /// parameters where it has one, else the model's defaults).
-fn houle_world(model: ModelKind, dx: f64) -> Result<World, String> {
+fn houle_world(model: ModelKind, dx: f64, set: &[String]) -> Result<World, String> {
     let (file, text) = if model == ModelKind::Dfsph {
         ("scenes/dam-break-dfsph.toml", DFSPH_SCENE)
     } else {
         let preset = houle_scene::preset("dam-break").ok_or("no dam-break preset")?;
         ("preset dam-break", preset.toml)
     };
-    let mut sc = houle_scene::load_str(file, text, &[format!("domain.dx={dx}")])
+    let mut over = vec![format!("domain.dx={dx}")];
+    over.extend(set.iter().cloned());
+    let mut sc = houle_scene::load_str(file, text, &over)
         .map_err(|e| e.to_string())?;
     if sc.model.get("kind").and_then(|v| v.as_str()) != Some(model.name()) {
         let mut t = toml::Table::new();
@@ -181,13 +187,19 @@ fn escaped(x: impl Iterator<Item = (f64, f64)>, dx: f64) -> usize {
 /// Time between front samples (s).
 const SAMPLE_DT: f64 = 0.005;
 
-fn run_houle(model: ModelKind, dx: f64, t_end: f64, threads: usize) -> Result<Run, String> {
+fn run_houle(
+    model: ModelKind,
+    dx: f64,
+    t_end: f64,
+    threads: usize,
+    set: &[String],
+) -> Result<Run, String> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .map_err(|e| e.to_string())?;
     pool.install(|| {
-        let mut w = houle_world(model, dx)?;
+        let mut w = houle_world(model, dx, set)?;
         let probe = Probe {
             name: "front".into(),
             kind: ProbeKind::Front { band: 2.0 * dx },
@@ -254,7 +266,7 @@ fn tank_walls(r: f64, layers: u32) -> Vec<Vector<f32>> {
 
 fn run_salva(args: &Args, dx: f64, threads: usize) -> Result<Run, String> {
     // The very same initial particles as houle's.
-    let x0: Vec<Vector<f32>> = houle_world(ModelKind::Wcsph, dx)?
+    let x0: Vec<Vector<f32>> = houle_world(ModelKind::Wcsph, dx, &[])?
         .state
         .fluid
         .x
@@ -397,7 +409,7 @@ fn main() -> ExitCode {
     if !args.no_houle {
         for &m in &models {
             for &t in &args.threads {
-                match run_houle(m, dx, args.t_end, t) {
+                match run_houle(m, dx, args.t_end, t, &args.houle_set) {
                     Ok(r) => runs.push(r),
                     Err(e) => fail(e),
                 }

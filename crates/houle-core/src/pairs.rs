@@ -28,6 +28,11 @@ pub struct PairCache {
     wstart: Vec<u32>,
     w: Vec<u32>,
     wg: Vec<Vec2>,
+    /// Fluid neighbours of wall particle b with `W_bf`:
+    /// `bstart[b]..bstart[b + 1]` (see [`PairCache::build_wall_side`]).
+    bstart: Vec<u32>,
+    bf: Vec<u32>,
+    bw: Vec<Real>,
 }
 
 /// What a weighted pair gradient is made of: `grad(x_ij, r)` (1/m³, for
@@ -61,25 +66,50 @@ impl PairCache {
         self.g.resize(np, Vec2::ZERO);
         self.w.resize(nw, 0);
         self.wg.resize(nw, Vec2::ZERO);
+        let (fw, bw, grad) = (wt.fluid, wt.wall, &wt.grad);
         Self::fill(
             grid,
             x,
             x,
-            wt.fluid,
-            &wt.grad,
             &self.start,
             &mut self.j,
             &mut self.g,
+            |j, x_ij, r| grad(x_ij, r) * fw[j],
         );
         Self::fill(
             bgrid,
             x,
             bx,
-            wt.wall,
-            &wt.grad,
             &self.wstart,
             &mut self.w,
             &mut self.wg,
+            |b, x_ib, r| grad(x_ib, r) * bw[b],
+        );
+    }
+
+    /// The fluid neighbours `f` of every wall point of `bx` (`0 < r <
+    /// radius`, from the fluid `grid` over `x`) with the kernel value
+    /// `w(r_bf)`: the wall particles' extrapolations (Adami et al. 2012)
+    /// read these.
+    pub fn build_wall_side(
+        &mut self,
+        grid: &Grid,
+        x: &[Vec2],
+        bx: &[Vec2],
+        w: impl Fn(Real) -> Real + Sync,
+    ) {
+        Self::count(grid, bx, x, &mut self.bstart);
+        let np = self.bstart[bx.len()] as usize;
+        self.bf.resize(np, 0);
+        self.bw.resize(np, 0.0);
+        Self::fill(
+            grid,
+            bx,
+            x,
+            &self.bstart,
+            &mut self.bf,
+            &mut self.bw,
+            |_, _, r| w(r),
         );
     }
 
@@ -99,24 +129,23 @@ impl PairCache {
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn fill<G: Fn(Vec2, Real) -> Vec2 + Sync>(
+    /// The pairs of every point of `x` among `pts`, into the segments of
+    /// `start`: the neighbour's index and `value(j, x_ij, r)`.
+    fn fill<T: Send + Copy, V: Fn(usize, Vec2, Real) -> T + Sync>(
         grid: &Grid,
         x: &[Vec2],
         pts: &[Vec2],
-        weight: &[Real],
-        grad: &G,
         start: &[u32],
         j_out: &mut [u32],
-        g_out: &mut [Vec2],
+        v_out: &mut [T],
+        value: V,
     ) {
-        par::fill_segments(start, j_out, g_out, |i, js, gs| {
+        par::fill_segments(start, j_out, v_out, |i, js, vs| {
             NeighborList::with(|nb| {
                 let k = grid.fold_neighbor_lists(x[i], pts, nb, 0usize, |k, nb| {
                     for (e, &j) in nb.js().iter().enumerate() {
-                        let r = nb.r2[e].sqrt();
                         js[k + e] = j;
-                        gs[k + e] = grad(nb.x_ij(e), r) * weight[j as usize];
+                        vs[k + e] = value(j as usize, nb.x_ij(e), nb.r2[e].sqrt());
                     }
                     k + nb.len()
                 });
@@ -149,10 +178,12 @@ impl PairCache {
         (&self.w[s..e], &self.wg[s..e])
     }
 
-    /// Heap bytes held.
-    pub fn bytes(&self) -> usize {
-        (self.start.capacity() + self.j.capacity() + self.wstart.capacity() + self.w.capacity()) * 4
-            + (self.g.capacity() + self.wg.capacity()) * std::mem::size_of::<Vec2>()
+    /// Fluid neighbours of wall particle `b` and their `W_bf`
+    /// (after [`PairCache::build_wall_side`]).
+    #[inline]
+    pub fn wall_side(&self, b: usize) -> (&[u32], &[Real]) {
+        let (s, e) = (self.bstart[b] as usize, self.bstart[b + 1] as usize);
+        (&self.bf[s..e], &self.bw[s..e])
     }
 }
 
@@ -224,6 +255,21 @@ mod tests {
             for (&w, &g) in ws.iter().zip(wgs) {
                 let d = x[i] - bx[w as usize];
                 assert_eq!(g, grad(d, d.length()) * psi[w as usize]);
+            }
+        }
+        let kern = |r: Real| 1.0 / (1.0 + r);
+        c.build_wall_side(&grid, &x, &bx, kern);
+        for (b, &p) in bx.iter().enumerate() {
+            let (fs, ws) = c.wall_side(b);
+            let mut got: Vec<usize> = fs.iter().map(|&f| f as usize).collect();
+            got.sort_unstable();
+            assert_eq!(
+                got,
+                brute_force_neighbors(p, &x, r, None),
+                "fluid of wall {b}"
+            );
+            for (&f, &w) in fs.iter().zip(ws) {
+                assert_eq!(w, kern((p - x[f as usize]).length()));
             }
         }
     }

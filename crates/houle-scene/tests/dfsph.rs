@@ -6,8 +6,8 @@ use houle_core::probes::{Probe, ProbeKind};
 use houle_core::{Real, World};
 use houle_scene::{Built, load};
 
-/// The dam break with `dfsph` (a scene file, not a bundled preset while
-/// the model fails at the impact).
+/// The dam break with `dfsph` (a scene file of its own, not a bundled
+/// preset).
 const DFSPH_SCENE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../../scenes/dam-break-dfsph.toml"

@@ -98,6 +98,8 @@
 use super::{BodyForce, Model, ModelKind};
 use crate::domain::Side;
 use crate::kernel::{Kernel, KernelKind};
+use crate::neighbors::NeighborList;
+use crate::pairs::{PairCache, PairWeights};
 use crate::params::{ParamDecl, ParamSet};
 use crate::particles::PermuteScratch;
 use crate::world::{Lap, State};
@@ -288,6 +290,30 @@ pub struct Dfsph {
     permute: PermuteScratch,
     /// Iterations of the two solvers in the last step.
     iterations: (u32, u32),
+    /// The neighbour pairs at the current positions with `m_j ∇W_ij`,
+    /// `ψ_b ∇W_ib` and, for the walls, `W_bf`: every iteration of both
+    /// solvers reads them instead of searching the grid.
+    pairs: PairCache,
+    /// [`positions_key`] of the state `pairs` (and ρ, α) were built for.
+    pairs_key: u64,
+}
+
+/// A fingerprint of the fluid and wall positions (FNV-1a over their bits):
+/// the step rebuilds the pairs, ρ and α when something outside the model
+/// (an edit in the sandbox) moved particles since they were built.
+fn positions_key(s: &State) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |v: u64| {
+        h ^= v;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    };
+    eat(s.fluid.len() as u64);
+    eat(s.boundary.len() as u64);
+    for p in s.fluid.x.iter().chain(&s.boundary.x) {
+        eat(p.x.to_bits());
+        eat(p.y.to_bits());
+    }
+    h
 }
 
 impl Dfsph {
@@ -311,6 +337,8 @@ impl Dfsph {
             tmp: Vec::new(),
             permute: PermuteScratch::default(),
             iterations: (0, 0),
+            pairs: PairCache::default(),
+            pairs_key: 0,
         }
     }
 
@@ -461,27 +489,40 @@ impl Dfsph {
             ..
         } = s;
         let (fx, fm) = (&fluid.x, &fluid.m);
+        // the pairs at these positions, for α here and every iteration
+        let grad = |x_ij: Vec2, r: Real| c.grad(x_ij, r);
+        let wt = PairWeights {
+            grad,
+            fluid: fm,
+            wall: &b.m,
+        };
+        self.pairs.build(grid, fx, bgrid, &b.x, &wt);
+        self.pairs.build_wall_side(grid, fx, &b.x, |r| c.w(r));
+        let pairs = &self.pairs;
         self.alpha.resize(fluid.len(), 0.0);
         par::for_each2(&mut fluid.rho, &mut self.alpha, |i, rho, alpha| {
             let xi = fx[i];
-            let (mut rhoi, mut sum_grad, mut sum_sq) = (0.0, Vec2::ZERO, 0.0);
-            grid.for_each_neighbor(xi, fx, |j, x_ij, r2| {
-                let r = r2.sqrt();
-                rhoi += fm[j] * c.w(r);
-                if r2 > 0.0 {
-                    let g = c.grad(x_ij, r) * fm[j];
-                    sum_grad += g;
-                    sum_sq += g.length_squared();
+            // Σ_j m_j W_ij, the particle itself (r = 0) included
+            let sum_w = |nb: &NeighborList, m: &[Real]| -> Real {
+                let mut a = 0.0;
+                for (e, &j) in nb.js().iter().enumerate() {
+                    a += m[j as usize] * c.w(nb.r2[e].sqrt());
                 }
+                a
+            };
+            let rhoi = NeighborList::with(|nb| {
+                let own = fm[i] * c.w(0.0);
+                let f = grid.fold_neighbor_lists(xi, fx, nb, own, |a, nb| a + sum_w(nb, fm));
+                bgrid.fold_neighbor_lists(xi, &b.x, nb, f, |a, nb| a + sum_w(nb, &b.m))
             });
-            bgrid.for_each_neighbor(xi, &b.x, |w, x_iw, r2| {
-                let r = r2.sqrt();
-                rhoi += b.m[w] * c.w(r);
-                if r2 > 0.0 {
-                    sum_grad += c.grad(x_iw, r) * (2.0 * b.m[w]);
-                }
-            });
-
+            let (mut sum_grad, mut sum_sq) = (Vec2::ZERO, 0.0);
+            for g in pairs.fluid(i).1 {
+                sum_grad += *g;
+                sum_sq += g.length_squared();
+            }
+            for g in pairs.wall(i).1 {
+                sum_grad += *g * 2.0;
+            }
             let denom = sum_grad.length_squared() + sum_sq;
             *rho = rhoi;
             *alpha = if denom > c.alpha_eps {
@@ -492,11 +533,9 @@ impl Dfsph {
         });
         self.neighbors.resize(fluid.len(), 0);
         par::fill(&mut self.neighbors, |i| {
-            let mut n = 0;
-            grid.for_each_neighbor(fx[i], fx, |_, _, r2| n += u32::from(r2 > 0.0));
-            bgrid.for_each_neighbor(fx[i], &b.x, |_, _, r2| n += u32::from(r2 > 0.0));
-            n
+            (pairs.fluid(i).0.len() + pairs.wall(i).0.len()) as u32
         });
+        self.pairs_key = positions_key(s);
     }
 
     /// Non-pressure acceleration into `fluid.a`:
@@ -530,15 +569,19 @@ impl Dfsph {
                     a += v_ij * (mj * c.nu * (rhoi + rhoj) / (rhoi * rhoj) * xg / (r2 + c.eta2_nu));
                 }
             };
-            grid.for_each_neighbor(xi, fx, |j, x_ij, r2| {
-                if r2 > 0.0 {
-                    pair(x_ij, r2, vi - fv[j], fm[j], frho[j], true);
-                }
-            });
-            bgrid.for_each_neighbor(xi, &b.x, |w, x_iw, r2| {
-                if r2 > 0.0 {
-                    pair(x_iw, r2, vi - b.vw[w], b.m[w], rhoi, c.no_slip);
-                }
+            NeighborList::with(|nb| {
+                grid.fold_neighbor_lists(xi, fx, nb, (), |(), nb| {
+                    for (e, &j) in nb.js().iter().enumerate() {
+                        let j = j as usize;
+                        pair(nb.x_ij(e), nb.r2[e], vi - fv[j], fm[j], frho[j], true);
+                    }
+                });
+                bgrid.fold_neighbor_lists(xi, &b.x, nb, (), |(), nb| {
+                    for (e, &w) in nb.js().iter().enumerate() {
+                        let w = w as usize;
+                        pair(nb.x_ij(e), nb.r2[e], vi - b.vw[w], b.m[w], rhoi, c.no_slip);
+                    }
+                });
             });
             a
         });
@@ -547,7 +590,7 @@ impl Dfsph {
     /// Once per solve (positions fixed): `Σ_f W_bf` of every wall particle
     /// and, with `g`, the hydrostatic offset `g·Σ_f x_bf W_bf/Σ_f W_bf` of
     /// its extrapolated stiffness (Adami et al. 2012), else 0.
-    fn wall_geometry(&mut self, c: &Coeffs, s: &State, g: Option<Vec2>) {
+    fn wall_geometry(&mut self, s: &State, g: Option<Vec2>) {
         let (f, b) = (&s.fluid, &s.boundary);
         let nb = b.len();
         for a in [
@@ -561,13 +604,14 @@ impl Dfsph {
         }
         self.wall_vg.clear();
         self.wall_vg.resize(nb, Vec2::ZERO);
+        let pairs = &self.pairs;
         par::for_each2(&mut self.wall_sw, &mut self.wall_c, |w, sw, off| {
             let (mut sum_w, mut sum_x) = (0.0, Vec2::ZERO);
-            s.grid.for_each_neighbor(b.x[w], &f.x, |_, x_bf, r2| {
-                let w_bf = c.w(r2.sqrt());
+            let (fs, ws) = pairs.wall_side(w);
+            for (&j, &w_bf) in fs.iter().zip(ws) {
                 sum_w += w_bf;
-                sum_x += x_bf * w_bf;
-            });
+                sum_x += (b.x[w] - f.x[j as usize]) * w_bf;
+            }
             *sw = sum_w;
             *off = match g {
                 Some(g) if sum_w > 0.0 => g.dot(sum_x) / sum_w,
@@ -579,17 +623,18 @@ impl Dfsph {
     /// Ghost velocity of the wall particles (Adami et al. 2012):
     /// `v_g = 2v_w − Σ_f v_f W_bf/Σ_f W_bf`, so that the wall term of the
     /// density rate is that of a mirrored fluid.
-    fn wall_velocity(&mut self, c: &Coeffs, s: &State) {
+    fn wall_velocity(&mut self, s: &State) {
         let (f, b) = (&s.fluid, &s.boundary);
-        let sw = &self.wall_sw;
+        let (sw, pairs) = (&self.wall_sw, &self.pairs);
         par::fill(&mut self.wall_vg, |w| {
             if sw[w] <= 0.0 {
                 return b.vw[w];
             }
             let mut sv = Vec2::ZERO;
-            s.grid.for_each_neighbor(b.x[w], &f.x, |j, _, r2| {
-                sv += f.v[j] * c.w(r2.sqrt());
-            });
+            let (fs, ws) = pairs.wall_side(w);
+            for (&j, &w_bf) in fs.iter().zip(ws) {
+                sv += f.v[j as usize] * w_bf;
+            }
             b.vw[w] * 2.0 - sv / sw[w]
         });
     }
@@ -597,16 +642,15 @@ impl Dfsph {
     /// Stiffness of the wall particles extrapolated from the fluid's `k`:
     /// `κ_b = max(Σ_f κ_f W_bf/Σ_f W_bf + offset_b, 0)` (walls push, never
     /// pull), into `wall_k`, the change into `wall_dk`.
-    fn wall_stiffness(&mut self, c: &Coeffs, s: &State, k: &[Real]) {
-        let f = &s.fluid;
-        let b = &s.boundary;
-        let (sw, off) = (&self.wall_sw, &self.wall_c);
+    fn wall_stiffness(&mut self, k: &[Real]) {
+        let (sw, off, pairs) = (&self.wall_sw, &self.wall_c, &self.pairs);
         par::for_each2(&mut self.wall_k, &mut self.wall_dk, |w, kb, dkb| {
             let new = if sw[w] > 0.0 {
                 let mut sk = 0.0;
-                s.grid.for_each_neighbor(b.x[w], &f.x, |j, _, r2| {
-                    sk += k[j] * c.w(r2.sqrt());
-                });
+                let (fs, ws) = pairs.wall_side(w);
+                for (&j, &w_bf) in fs.iter().zip(ws) {
+                    sk += k[j as usize] * w_bf;
+                }
                 (sk / sw[w] + off[w]).max(0.0)
             } else {
                 0.0
@@ -619,54 +663,57 @@ impl Dfsph {
     /// Density rate of every particle into `src`, the walls moving with
     /// their ghost velocity:
     /// `Dρ_i/Dt = Σ_j m_j (v_i − v_j)·∇W_ij + Σ_b ψ_b (v_i − v_g,b)·∇W_ib`.
-    fn rate_pass(c: &Coeffs, s: &State, vg: &[Vec2], src: &mut [Real]) {
-        let (f, b) = (&s.fluid, &s.boundary);
+    fn rate_pass(s: &State, pairs: &PairCache, vg: &[Vec2], src: &mut [Real]) {
+        let f = &s.fluid;
         par::fill(src, |i| {
-            let (xi, vi) = (f.x[i], f.v[i]);
-            let mut d = 0.0;
-            s.grid.for_each_neighbor(xi, &f.x, |j, x_ij, r2| {
-                if r2 > 0.0 {
-                    d += f.m[j] * (vi - f.v[j]).dot(c.grad(x_ij, r2.sqrt()));
-                }
-            });
-            s.bgrid.for_each_neighbor(xi, &b.x, |w, x_iw, r2| {
-                if r2 > 0.0 {
-                    d += b.m[w] * (vi - vg[w]).dot(c.grad(x_iw, r2.sqrt()));
-                }
-            });
+            let vi = f.v[i];
+            // four partial sums (pair k into k mod 4), added in a fixed
+            // order: the chain of dependent additions is the bottleneck
+            let mut acc = [0.0; 4];
+            let (js, gs) = pairs.fluid(i);
+            for (k, (&j, g)) in js.iter().zip(gs).enumerate() {
+                acc[k % 4] += (vi - f.v[j as usize]).dot(*g);
+            }
+            let mut d = (acc[0] + acc[2]) + (acc[1] + acc[3]);
+            let (ws, gs) = pairs.wall(i);
+            for (&w, g) in ws.iter().zip(gs) {
+                d += (vi - vg[w as usize]).dot(*g);
+            }
             d
         });
     }
 
     /// Velocity change of a stiffness field `k` (fluid) and `kb` (walls):
     /// `v_i −= dt·(Σ_j m_j (k_i/ρ_i + k_j/ρ_j) ∇W_ij + Σ_b ψ_b (k_i/ρ_i + k_b/ρ0) ∇W_ib)`.
-    fn apply_pass(c: &Coeffs, s: &mut State, k: &[Real], kb: &[Real], dt: Real) {
-        let State {
-            fluid,
-            boundary: b,
-            grid,
-            bgrid,
-            ..
-        } = s;
-        let (fx, frho, fm) = (&fluid.x, &fluid.rho, &fluid.m);
+    #[allow(clippy::too_many_arguments)]
+    fn apply_pass(
+        c: &Coeffs,
+        s: &mut State,
+        pairs: &PairCache,
+        k: &[Real],
+        kb: &[Real],
+        dt: Real,
+        k_rho: &mut Vec<Real>,
+    ) {
+        let fluid = &mut s.fluid;
+        let frho = &fluid.rho;
+        // κ/ρ once per particle, not once per pair
+        k_rho.resize(k.len(), 0.0);
+        par::fill(k_rho, |i| k[i] / frho[i]);
+        let kr = &*k_rho;
         par::for_each(&mut fluid.v, |i, v| {
-            let xi = fx[i];
-            let ki = k[i] / frho[i];
-            let mut acc = Vec2::ZERO;
-            grid.for_each_neighbor(xi, fx, |j, x_ij, r2| {
-                if r2 > 0.0 {
-                    let kj = k[j] / frho[j];
-                    if ki != 0.0 || kj != 0.0 {
-                        acc += c.grad(x_ij, r2.sqrt()) * (fm[j] * (ki + kj));
-                    }
-                }
-            });
-            bgrid.for_each_neighbor(xi, &b.x, |w, x_iw, r2| {
-                let k_iw = ki + kb[w] / c.rho0;
-                if r2 > 0.0 && k_iw != 0.0 {
-                    acc += c.grad(x_iw, r2.sqrt()) * (b.m[w] * k_iw);
-                }
-            });
+            let ki = kr[i];
+            // partial sums as in the rate pass
+            let mut part = [Vec2::ZERO; 4];
+            let (js, gs) = pairs.fluid(i);
+            for (k, (&j, g)) in js.iter().zip(gs).enumerate() {
+                part[k % 4] += *g * (ki + kr[j as usize]);
+            }
+            let mut acc = (part[0] + part[2]) + (part[1] + part[3]);
+            let (ws, gs) = pairs.wall(i);
+            for (&w, g) in ws.iter().zip(gs) {
+                acc += *g * (ki + kb[w as usize] / c.rho0);
+            }
             *v -= acc * dt;
         });
     }
@@ -678,8 +725,8 @@ impl Dfsph {
     /// left by the last one), or the density rate `Dρ_i/Dt` (divergence-free;
     /// zero for a particle with fewer than `min_neighbors` neighbours).
     fn sources(&mut self, c: &Coeffs, s: &State, dt: Real, share: Real, which: Solver) {
-        self.wall_velocity(c, s);
-        Self::rate_pass(c, s, &self.wall_vg, &mut self.src);
+        self.wall_velocity(s);
+        Self::rate_pass(s, &self.pairs, &self.wall_vg, &mut self.src);
         let rho = &s.fluid.rho;
         let nbrs = &self.neighbors;
         match which {
@@ -725,7 +772,7 @@ impl Dfsph {
             Solver::Density => &mut self.kappa,
             Solver::Divergence => &mut self.kappa_v,
         });
-        self.wall_geometry(&c, s, g);
+        self.wall_geometry(s, g);
         let share = (2.0 * dt / dt_free).min(1.0);
         // warm start: the stiffness of the last step (none for a particle
         // left out of the divergence-free solve), and the walls'
@@ -739,9 +786,9 @@ impl Dfsph {
                 };
             });
         }
-        self.wall_stiffness(&c, s, &warm);
+        self.wall_stiffness(&warm);
         if warm.iter().chain(&self.wall_dk).any(|&k| k != 0.0) {
-            Self::apply_pass(&c, s, &warm, &self.wall_dk, dt);
+            Self::apply_pass(&c, s, &self.pairs, &warm, &self.wall_dk, dt, &mut self.tmp);
         }
         let mut iter = 0;
         loop {
@@ -762,8 +809,16 @@ impl Dfsph {
                 *d = new - *k;
                 *k = new;
             });
-            self.wall_stiffness(&c, s, &warm);
-            Self::apply_pass(&c, s, &self.dk, &self.wall_dk, dt);
+            self.wall_stiffness(&warm);
+            Self::apply_pass(
+                &c,
+                s,
+                &self.pairs,
+                &self.dk,
+                &self.wall_dk,
+                dt,
+                &mut self.tmp,
+            );
             iter += 1;
         }
         match which {
@@ -792,18 +847,31 @@ impl Dfsph {
         let (fx, frho, fm) = (&fluid.x, &fluid.rho, &fluid.m);
         let raw = &self.dk;
         par::fill(&mut fluid.p, |i| {
-            let (mut num, mut den) = (0.0, 0.0);
-            grid.for_each_neighbor(fx[i], fx, |j, _, r2| {
-                let v = fm[j] / frho[j] * c.w(r2.sqrt());
-                num += v * raw[j];
-                den += v;
-            });
-            bgrid.for_each_neighbor(fx[i], &b.x, |w, _, r2| {
-                let v = b.m[w] / c.rho0 * c.w(r2.sqrt());
-                num += v * b.p[w];
-                den += v;
-            });
-            if den > 0.0 { num / den } else { 0.0 }
+            NeighborList::with(|nb| {
+                // the particle itself (r = 0), then its neighbours
+                let v = fm[i] / frho[i] * c.w(0.0);
+                let own = (v * raw[i], v);
+                let acc = grid.fold_neighbor_lists(fx[i], fx, nb, own, |(mut num, mut den), nb| {
+                    for (e, &j) in nb.js().iter().enumerate() {
+                        let j = j as usize;
+                        let v = fm[j] / frho[j] * c.w(nb.r2[e].sqrt());
+                        num += v * raw[j];
+                        den += v;
+                    }
+                    (num, den)
+                });
+                let (num, den) =
+                    bgrid.fold_neighbor_lists(fx[i], &b.x, nb, acc, |(mut num, mut den), nb| {
+                        for (e, &w) in nb.js().iter().enumerate() {
+                            let w = w as usize;
+                            let v = b.m[w] / c.rho0 * c.w(nb.r2[e].sqrt());
+                            num += v * b.p[w];
+                            den += v;
+                        }
+                        (num, den)
+                    });
+                if den > 0.0 { num / den } else { 0.0 }
+            })
         });
     }
 
@@ -912,7 +980,8 @@ impl Model for Dfsph {
         if self.ids != s.fluid.id {
             // particles added, removed or reordered outside the model
             self.prepare(s);
-        } else if self.stale_alpha {
+        } else if self.stale_alpha || self.pairs_key != positions_key(s) {
+            // restored, or moved since the pairs were built (an edit)
             self.density_alpha(s);
             self.stale_alpha = false;
         }
