@@ -296,6 +296,55 @@ pub fn momentum_lanes_portable(
     (ax, ay)
 }
 
+/// `Σ_k (v_i − v_{j_k})·g_k` over the pairs `(js, gs)` of a particle, in
+/// [`LANES`] partial sums added by [`lane_sum`]: the density rate of a
+/// pair cache (DFSPH). Panics (portable path) if an index is out of `v`;
+/// the AVX-512 path leaves such a pair out.
+#[inline]
+pub fn pair_rate(js: &[u32], gs: &[Vec2], vi: Vec2, v: &[Vec2]) -> Real {
+    assert_eq!(js.len(), gs.len());
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx512() {
+            // SAFETY: AVX-512F is present; the function reads js and gs
+            // within their (equal) lengths and v only at indices below
+            // v.len() (masked gathers).
+            return unsafe { x86::pair_rate_avx512(js, gs, vi, v) };
+        }
+    }
+    let mut acc = [0.0; LANES];
+    for (k, (&j, g)) in js.iter().zip(gs).enumerate() {
+        let vj = v[j as usize];
+        acc[k % LANES] += (vi.x - vj.x) * g.x + (vi.y - vj.y) * g.y;
+    }
+    pad_lanes(&mut acc, js.len());
+    lane_sum(acc)
+}
+
+/// `Σ_k g_k (k_i + kr_{j_k})` over the pairs of a particle, in lanes as
+/// [`pair_rate`]: the pressure acceleration of a pair cache (DFSPH, `kr`
+/// = κ/ρ).
+#[inline]
+pub fn pair_apply(js: &[u32], gs: &[Vec2], ki: Real, kr: &[Real]) -> Vec2 {
+    assert_eq!(js.len(), gs.len());
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx512() {
+            // SAFETY: as in pair_rate.
+            return unsafe { x86::pair_apply_avx512(js, gs, ki, kr) };
+        }
+    }
+    let (mut ax, mut ay) = ([0.0; LANES], [0.0; LANES]);
+    for (k, (&j, g)) in js.iter().zip(gs).enumerate() {
+        let s = ki + kr[j as usize];
+        ax[k % LANES] += g.x * s;
+        ay[k % LANES] += g.y * s;
+    }
+    pad_lanes(&mut ax, js.len());
+    pad_lanes(&mut ay, js.len());
+    Vec2::new(lane_sum(ax), lane_sum(ay))
+}
+
 /// Define a function twice, from one body: compiled for AVX-512 (called
 /// where [`avx512`] says the CPU has it) and for the portable target. The
 /// closures in the body inherit the AVX-512 target features, so their loops
@@ -529,6 +578,105 @@ mod x86 {
         (ox, oy)
     }
 
+    /// 8 pairs from `k0` of a cache segment: their indices (lanes below
+    /// `len` and in bounds of an array of `bound` entries) and the x and y
+    /// components of their gradients.
+    ///
+    /// # Safety
+    /// AVX-512F; `k0 < js.len() == gs.len()`.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    unsafe fn pair_lanes(
+        js: &[u32],
+        gs: &[Vec2],
+        k0: usize,
+        bound: usize,
+    ) -> (__m256i, __mmask8, __m512d, __m512d) {
+        let cnt = (js.len() - k0).min(8);
+        let in_range = ((1u32 << cnt) - 1) as u16;
+        let lanes = ((1u32 << (2 * cnt)) - 1) as u16;
+        let base = gs.as_ptr() as *const f64;
+        // SAFETY: masked loads read only the `cnt` entries from k0, inside
+        // js and gs.
+        let (idx, lo, hi) = unsafe {
+            (
+                _mm512_maskz_loadu_epi32(in_range, js.as_ptr().add(k0) as *const i32),
+                _mm512_maskz_loadu_pd(lanes as u8, base.add(2 * k0)),
+                _mm512_maskz_loadu_pd((lanes >> 8) as u8, base.add(2 * k0 + 8)),
+            )
+        };
+        let ok = _mm512_mask_cmplt_epu32_mask(in_range, idx, _mm512_set1_epi32(bound as i32));
+        let gx = _mm512_permutex2var_pd(lo, _mm512_set_epi64(14, 12, 10, 8, 6, 4, 2, 0), hi);
+        let gy = _mm512_permutex2var_pd(lo, _mm512_set_epi64(15, 13, 11, 9, 7, 5, 3, 1), hi);
+        (_mm512_castsi512_si256(idx), ok as u8, gx, gy)
+    }
+
+    /// [`pair_rate`] with AVX-512F.
+    ///
+    /// # Safety
+    /// AVX-512F; `js.len() == gs.len()`.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn pair_rate_avx512(js: &[u32], gs: &[Vec2], vi: Vec2, v: &[Vec2]) -> Real {
+        let (vix, viy) = (_mm512_set1_pd(vi.x), _mm512_set1_pd(vi.y));
+        let vp = v.as_ptr() as *const f64;
+        let mut acc = _mm512_setzero_pd();
+        let mut k0 = 0;
+        while k0 < js.len() {
+            // SAFETY: k0 < js.len(); gathered lanes have indices below
+            // v.len() (the mask), v holding 2 f64 per index.
+            let d = unsafe {
+                let (idx, ok, gx, gy) = pair_lanes(js, gs, k0, v.len());
+                let idx2 = _mm256_slli_epi32::<1>(idx);
+                let vjx = gather(vp, idx2, ok);
+                let vjy = gather(vp.add(1), idx2, ok);
+                let d = _mm512_add_pd(
+                    _mm512_mul_pd(_mm512_sub_pd(vix, vjx), gx),
+                    _mm512_mul_pd(_mm512_sub_pd(viy, vjy), gy),
+                );
+                _mm512_maskz_mov_pd(ok, d)
+            };
+            acc = _mm512_add_pd(acc, d);
+            k0 += 8;
+        }
+        let mut out = [0.0; LANES];
+        // SAFETY: out holds 8 f64.
+        unsafe { _mm512_storeu_pd(out.as_mut_ptr(), acc) };
+        lane_sum(out)
+    }
+
+    /// [`pair_apply`] with AVX-512F.
+    ///
+    /// # Safety
+    /// AVX-512F; `js.len() == gs.len()`.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn pair_apply_avx512(js: &[u32], gs: &[Vec2], ki: Real, kr: &[Real]) -> Vec2 {
+        let kiv = _mm512_set1_pd(ki);
+        let (mut ax, mut ay) = (_mm512_setzero_pd(), _mm512_setzero_pd());
+        let mut k0 = 0;
+        while k0 < js.len() {
+            // SAFETY: k0 < js.len(); gathered lanes have indices below
+            // kr.len() (the mask).
+            let (cx, cy) = unsafe {
+                let (idx, ok, gx, gy) = pair_lanes(js, gs, k0, kr.len());
+                let s = _mm512_add_pd(kiv, gather(kr.as_ptr(), idx, ok));
+                (
+                    _mm512_maskz_mov_pd(ok, _mm512_mul_pd(gx, s)),
+                    _mm512_maskz_mov_pd(ok, _mm512_mul_pd(gy, s)),
+                )
+            };
+            ax = _mm512_add_pd(ax, cx);
+            ay = _mm512_add_pd(ay, cy);
+            k0 += 8;
+        }
+        let (mut ox, mut oy) = ([0.0; LANES], [0.0; LANES]);
+        // SAFETY: ox and oy hold 8 f64 each.
+        unsafe {
+            _mm512_storeu_pd(ox.as_mut_ptr(), ax);
+            _mm512_storeu_pd(oy.as_mut_ptr(), ay);
+        }
+        Vec2::new(lane_sum(ox), lane_sum(oy))
+    }
+
     /// [`compact`] with AVX-512F, 8 candidates per iteration.
     ///
     /// # Safety
@@ -645,6 +793,30 @@ mod tests {
             .map(|_| Vec2::new(rnd() - 0.5, rnd() - 0.5))
             .collect();
         (nb, arrays, v)
+    }
+
+    proptest! {
+        /// The dispatched pair-cache sums equal the portable ones bit for bit.
+        #[test]
+        fn pair_cache_sums_match_portable(
+            n in 0usize..60,
+            len in 1usize..200,
+            seed in any::<u64>(),
+        ) {
+            let (nb, a, v) = block(n, len, seed);
+            let js = &nb.j[..n];
+            let gs: Vec<Vec2> = (0..n).map(|k| Vec2::new(nb.dx[k], nb.dy[k])).collect();
+            let vi = Vec2::new(0.1, -0.4);
+            let x = pair_rate(js, &gs, vi, &v);
+            set_enabled(false);
+            let y = pair_rate(js, &gs, vi, &v);
+            let (p, q) = (pair_apply(js, &gs, 3.0, &a[1]), {
+                set_enabled(true);
+                pair_apply(js, &gs, 3.0, &a[1])
+            });
+            prop_assert_eq!(x.to_bits(), y.to_bits());
+            prop_assert_eq!((p.x.to_bits(), p.y.to_bits()), (q.x.to_bits(), q.y.to_bits()));
+        }
     }
 
     proptest! {

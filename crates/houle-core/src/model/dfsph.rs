@@ -103,7 +103,7 @@ use crate::pairs::{PairCache, PairWeights};
 use crate::params::{ParamDecl, ParamSet};
 use crate::particles::PermuteScratch;
 use crate::world::{Lap, State};
-use crate::{Real, Vec2, par};
+use crate::{Real, Vec2, par, simd};
 
 /// Parameters of `dfsph`.
 pub static PARAMS: [ParamDecl; 9] = [
@@ -667,14 +667,10 @@ impl Dfsph {
         let f = &s.fluid;
         par::fill(src, |i| {
             let vi = f.v[i];
-            // four partial sums (pair k into k mod 4), added in a fixed
-            // order: the chain of dependent additions is the bottleneck
-            let mut acc = [0.0; 4];
+            // lane partial sums in a fixed order (vectorised where the
+            // CPU allows)
             let (js, gs) = pairs.fluid(i);
-            for (k, (&j, g)) in js.iter().zip(gs).enumerate() {
-                acc[k % 4] += (vi - f.v[j as usize]).dot(*g);
-            }
-            let mut d = (acc[0] + acc[2]) + (acc[1] + acc[3]);
+            let mut d = simd::pair_rate(js, gs, vi, &f.v);
             let (ws, gs) = pairs.wall(i);
             for (&w, g) in ws.iter().zip(gs) {
                 d += (vi - vg[w as usize]).dot(*g);
@@ -703,13 +699,9 @@ impl Dfsph {
         let kr = &*k_rho;
         par::for_each(&mut fluid.v, |i, v| {
             let ki = kr[i];
-            // partial sums as in the rate pass
-            let mut part = [Vec2::ZERO; 4];
+            // lane partial sums as in the rate pass
             let (js, gs) = pairs.fluid(i);
-            for (k, (&j, g)) in js.iter().zip(gs).enumerate() {
-                part[k % 4] += *g * (ki + kr[j as usize]);
-            }
-            let mut acc = (part[0] + part[2]) + (part[1] + part[3]);
+            let mut acc = simd::pair_apply(js, gs, ki, kr);
             let (ws, gs) = pairs.wall(i);
             for (&w, g) in ws.iter().zip(gs) {
                 acc += *g * (ki + kb[w as usize] / c.rho0);
