@@ -389,6 +389,9 @@ pub fn main(args: BenchArgs) -> ExitCode {
         );
     }
     let mut samples: Vec<Sample> = Vec::new();
+    // measurements that failed (a run gone unstable): reported, and the
+    // others still run; the exit code is 3 if there is any
+    let mut failed: Vec<Value> = Vec::new();
     for &model in &cfg.models {
         for &n in &cfg.sizes {
             for &t in &cfg.threads {
@@ -401,7 +404,15 @@ pub fn main(args: BenchArgs) -> ExitCode {
                     }
                     Err(e) => {
                         eprintln!("error: {e}");
-                        return ExitCode::from(3);
+                        if !args.json {
+                            println!("{:<14} {:>9} {:>3}   failed: {e}", model.name(), n, t);
+                        }
+                        failed.push(json!({
+                            "model": model.name(),
+                            "n_target": n,
+                            "threads": t,
+                            "error": e,
+                        }));
                     }
                 }
             }
@@ -423,6 +434,7 @@ pub fn main(args: BenchArgs) -> ExitCode {
             "stages": STAGES,
             "bytes_counted": "heap held by the world (all particle arrays, grids, scratch; capacities) after the warm-up, per fluid particle",
             "results": results,
+            "failed": failed,
         });
         match serde_json::to_string_pretty(&doc) {
             Ok(s) => println!("{s}"),
@@ -437,7 +449,11 @@ pub fn main(args: BenchArgs) -> ExitCode {
             l[0], l[1]
         );
     }
-    ExitCode::SUCCESS
+    if failed.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(3)
+    }
 }
 
 #[cfg(test)]

@@ -39,6 +39,8 @@ fn bench_json_has_the_expected_keys() {
     for key in ["machine", "load_average_start", "stages", "results"] {
         assert!(doc.get(key).is_some(), "missing `{key}`");
     }
+    // no measurement failed (a failed one is listed there, the others run)
+    assert_eq!(doc["failed"].as_array().map(Vec::len), Some(0));
     let results = doc["results"].as_array().expect("results is a list");
     assert_eq!(results.len(), 4, "2 models x 2 thread counts");
     for r in results {
