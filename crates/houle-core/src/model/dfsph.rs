@@ -1133,4 +1133,78 @@ mod tests {
         let k2 = Kernel::new(KernelKind::WendlandC2, 3.0 * dx);
         assert!((Dfsph::lattice_sum(&k2, dx) - 1.0).abs() < 1e-3);
     }
+
+    /// The key the step compares to decide whether its pairs, ρ and α are
+    /// stale changes with any fluid or wall position (one ulp is enough)
+    /// and with the wall count, and only then. After such an edit (fluid
+    /// moved, the wall layer next to it removed, the model not
+    /// re-initialised) the step runs, and its densities are the summation
+    /// densities of its positions, the fluid-wall sums included.
+    #[test]
+    fn an_outside_edit_rebuilds_the_pairs() {
+        let dx = 0.02;
+        let mut x = Vec::new();
+        for j in 0..10 {
+            for i in 0..8 {
+                x.push(Vec2::new(0.01 + i as Real * dx, 0.01 + j as Real * dx));
+            }
+        }
+        let v = vec![Vec2::ZERO; x.len()];
+        let mut s = crate::testing::box_state(&x, &v, 0.4, 0.4, dx);
+        s.forcing.gravity = Vec2::new(0.0, -9.81);
+        for l in 0..3 {
+            for i in 0..20 {
+                let p = Vec2::new(0.01 + i as Real * dx, -0.01 - l as Real * dx);
+                s.boundary.push(p, Vec2::ZERO, 1000.0 * dx * dx, 1000.0, 0);
+            }
+        }
+        let mut w = crate::World::new(s, ModelKind::Dfsph.build(ParamSet::new(&PARAMS)));
+        for _ in 0..3 {
+            w.step(1.0).unwrap();
+        }
+        let k0 = positions_key(&w.state);
+        assert_eq!(k0, positions_key(&w.state.clone()));
+        let mut moved = w.state.clone();
+        moved.fluid.x[17].x = f64::from_bits(moved.fluid.x[17].x.to_bits() + 1);
+        assert_ne!(k0, positions_key(&moved));
+        let mut moved = w.state.clone();
+        moved.boundary.x[5].y = f64::from_bits(moved.boundary.x[5].y.to_bits() + 1);
+        assert_ne!(k0, positions_key(&moved));
+        let mut fewer = w.state.clone();
+        let mut keep = vec![true; fewer.boundary.len()];
+        keep[0] = false;
+        fewer.boundary.retain(&keep);
+        assert_ne!(k0, positions_key(&fewer));
+        // the edit: shift the fluid, drop the wall layer next to it
+        for p in w.state.fluid.x.iter_mut() {
+            *p += Vec2::new(0.3 * dx, 0.0);
+        }
+        let keep: Vec<bool> = w.state.boundary.x.iter().map(|p| p.y < -0.02).collect();
+        w.state.boundary.retain(&keep);
+        let r = w.model.radius(&w.state);
+        w.state.set_radius(r);
+        let model = Dfsph::new(ParamSet::new(&PARAMS));
+        let key = positions_key(&w.state);
+        w.step(1.0).unwrap();
+        // the densities of the step's positions (after its drift) are
+        // summation densities there, to round-off
+        let st = &w.state;
+        let c = model.coeffs(st);
+        for i in 0..st.fluid.len() {
+            let xi = st.fluid.x[i];
+            let mut rho = 0.0;
+            for (j, xj) in st.fluid.x.iter().enumerate() {
+                rho += st.fluid.m[j] * c.w((xi - *xj).length());
+            }
+            for (b, xb) in st.boundary.x.iter().enumerate() {
+                rho += st.boundary.m[b] * c.w((xi - *xb).length());
+            }
+            assert!(
+                (st.fluid.rho[i] - rho).abs() <= 1e-9 * rho,
+                "{i}: {} vs {rho}",
+                st.fluid.rho[i]
+            );
+        }
+        assert_ne!(key, positions_key(st));
+    }
 }
