@@ -125,8 +125,7 @@ fn houle_world(model: ModelKind, dx: f64, set: &[String]) -> Result<World, Strin
     };
     let mut over = vec![format!("domain.dx={dx}")];
     over.extend(set.iter().cloned());
-    let mut sc = houle_scene::load_str(file, text, &over)
-        .map_err(|e| e.to_string())?;
+    let mut sc = houle_scene::load_str(file, text, &over).map_err(|e| e.to_string())?;
     if sc.model.get("kind").and_then(|v| v.as_str()) != Some(model.name()) {
         let mut t = toml::Table::new();
         t.insert("kind".into(), toml::Value::String(model.name().into()));
