@@ -17,6 +17,10 @@
 use crate::neighbors::{LIST_CAP, NeighborList};
 use crate::{Real, Vec2};
 
+/// Arrays at least this long take the portable paths: the vectorised ones
+/// index with signed 32-bit offsets of up to twice an index.
+const GATHER_LIMIT: usize = 1 << 30;
+
 /// Append to `list` the candidates `j` in `s..e` of `points` with
 /// `0 < |xi − x_j|² < r2max`, in order, and return the new length.
 ///
@@ -37,7 +41,7 @@ pub fn compact(
     list.bound = list.bound.max(points.len());
     #[cfg(target_arch = "x86_64")]
     {
-        if avx512() {
+        if avx512() && points.len() < GATHER_LIMIT {
             // SAFETY: AVX-512F is present (checked just above), and the
             // bounds the function relies on were asserted.
             return unsafe { x86::compact_avx512(xi, points, s, e, r2max, list) };
@@ -180,7 +184,7 @@ pub fn continuity_lanes(nb: &NeighborList, fl: FluidView<'_>, c: &ContinuityI) -
     fl.check(nb, false, c.renormalised);
     #[cfg(target_arch = "x86_64")]
     {
-        if avx512() {
+        if avx512() && nb.bound < GATHER_LIMIT {
             // SAFETY: AVX-512F is present; the indices were checked above.
             return unsafe { x86::continuity_lanes_avx512(nb, fl, c) };
         }
@@ -258,7 +262,7 @@ pub fn momentum_lanes(
     fl.check(nb, true, false);
     #[cfg(target_arch = "x86_64")]
     {
-        if avx512() {
+        if avx512() && nb.bound < GATHER_LIMIT {
             // SAFETY: AVX-512F is present; the indices were checked above.
             return unsafe { x86::momentum_lanes_avx512(nb, fl, c) };
         }
@@ -305,7 +309,7 @@ pub fn pair_rate(js: &[u32], gs: &[Vec2], vi: Vec2, v: &[Vec2]) -> Real {
     assert_eq!(js.len(), gs.len());
     #[cfg(target_arch = "x86_64")]
     {
-        if avx512() {
+        if avx512() && v.len() < GATHER_LIMIT {
             // SAFETY: AVX-512F is present; the function reads js and gs
             // within their (equal) lengths and v only at indices below
             // v.len() (masked gathers).
@@ -329,7 +333,7 @@ pub fn pair_apply(js: &[u32], gs: &[Vec2], ki: Real, kr: &[Real]) -> Vec2 {
     assert_eq!(js.len(), gs.len());
     #[cfg(target_arch = "x86_64")]
     {
-        if avx512() {
+        if avx512() && kr.len() < GATHER_LIMIT {
             // SAFETY: as in pair_rate.
             return unsafe { x86::pair_apply_avx512(js, gs, ki, kr) };
         }
@@ -440,7 +444,8 @@ mod x86 {
     /// [`continuity_lanes`] with AVX-512F: 8 neighbours per iteration.
     ///
     /// # Safety
-    /// AVX-512F; every index of the block is below the arrays' lengths.
+    /// AVX-512F; every index of the block is below the arrays' lengths,
+    /// which are below `GATHER_LIMIT` (signed 32-bit gather offsets).
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn continuity_lanes_avx512(
         nb: &NeighborList,
@@ -501,7 +506,8 @@ mod x86 {
     /// [`momentum_lanes`] with AVX-512F: 8 neighbours per iteration.
     ///
     /// # Safety
-    /// AVX-512F; every index of the block is below the arrays' lengths.
+    /// AVX-512F; every index of the block is below the arrays' lengths,
+    /// which are below `GATHER_LIMIT` (signed 32-bit gather offsets).
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn momentum_lanes_avx512(
         nb: &NeighborList,
@@ -614,7 +620,8 @@ mod x86 {
     /// [`pair_rate`] with AVX-512F.
     ///
     /// # Safety
-    /// AVX-512F; `js.len() == gs.len()`.
+    /// AVX-512F; `js.len() == gs.len()`; the gathered array is shorter than
+    /// `GATHER_LIMIT` (signed 32-bit gather offsets).
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn pair_rate_avx512(js: &[u32], gs: &[Vec2], vi: Vec2, v: &[Vec2]) -> Real {
         let (vix, viy) = (_mm512_set1_pd(vi.x), _mm512_set1_pd(vi.y));
@@ -647,7 +654,8 @@ mod x86 {
     /// [`pair_apply`] with AVX-512F.
     ///
     /// # Safety
-    /// AVX-512F; `js.len() == gs.len()`.
+    /// AVX-512F; `js.len() == gs.len()`; the gathered array is shorter than
+    /// `GATHER_LIMIT` (signed 32-bit gather offsets).
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn pair_apply_avx512(js: &[u32], gs: &[Vec2], ki: Real, kr: &[Real]) -> Vec2 {
         let kiv = _mm512_set1_pd(ki);
@@ -680,8 +688,8 @@ mod x86 {
     /// [`compact`] with AVX-512F, 8 candidates per iteration.
     ///
     /// # Safety
-    /// The CPU must support AVX-512F; `s <= e <= points.len()` and
-    /// `list.len + (e − s) <= LIST_CAP`.
+    /// The CPU must support AVX-512F; `s <= e <= points.len() < GATHER_LIMIT`
+    /// and `list.len + (e − s) <= LIST_CAP`.
     #[target_feature(enable = "avx512f,popcnt")]
     pub(super) unsafe fn compact_avx512(
         xi: Vec2,
