@@ -374,7 +374,7 @@ pub const LIST_PAD: usize = 8;
 /// scratch for the caller (a kernel factor per neighbour, say), so that a
 /// pass can compute it for the whole block in one vectorisable loop.
 ///
-/// About 7 kB: keep one per thread ([`NeighborList::with`]) rather than
+/// About 5.6 kB: keep one per thread ([`NeighborList::with`]) rather than
 /// one per particle.
 #[derive(Clone, Debug)]
 pub struct NeighborList {
@@ -394,10 +394,6 @@ pub struct NeighborList {
     pub r2: [Real; LIST_CAP + LIST_PAD],
     /// Free per-neighbour scratch.
     pub f: [Real; LIST_CAP + LIST_PAD],
-    /// Free per-neighbour scratch.
-    pub f2: [Real; LIST_CAP + LIST_PAD],
-    /// Free per-neighbour scratch.
-    pub f3: [Real; LIST_CAP + LIST_PAD],
 }
 
 impl Default for NeighborList {
@@ -410,8 +406,6 @@ impl Default for NeighborList {
             dy: [0.0; LIST_CAP + LIST_PAD],
             r2: [0.0; LIST_CAP + LIST_PAD],
             f: [0.0; LIST_CAP + LIST_PAD],
-            f2: [0.0; LIST_CAP + LIST_PAD],
-            f3: [0.0; LIST_CAP + LIST_PAD],
         }
     }
 }
