@@ -374,7 +374,7 @@ pub const LIST_PAD: usize = 8;
 /// scratch for the caller (a kernel factor per neighbour, say), so that a
 /// pass can compute it for the whole block in one vectorisable loop.
 ///
-/// About 5.6 kB: keep one per thread ([`NeighborList::with`]) rather than
+/// About 5 kB: keep one per thread ([`NeighborList::with`]) rather than
 /// one per particle.
 #[derive(Clone, Debug)]
 pub struct NeighborList {
