@@ -51,6 +51,38 @@ pub use world::{Forcing, Material, State, StepError, World};
 pub(crate) mod testing {
     use super::*;
 
+    /// A `cols × rows` block of fluid at rest (spacing `dx`, from
+    /// `(dx/2, dx/2)`) under gravity in the box `[0, w] × [0, h]` of
+    /// [`box_state`], on a floor of `layers` rows of `floor` wall
+    /// particles below y = 0.
+    pub fn block_on_floor(
+        (cols, rows): (usize, usize),
+        (floor, layers): (usize, usize),
+        w: Real,
+        h: Real,
+        dx: Real,
+    ) -> State {
+        let mut x = Vec::new();
+        for j in 0..rows {
+            for i in 0..cols {
+                x.push(Vec2::new(
+                    0.5 * dx + i as Real * dx,
+                    0.5 * dx + j as Real * dx,
+                ));
+            }
+        }
+        let v = vec![Vec2::ZERO; x.len()];
+        let mut s = box_state(&x, &v, w, h, dx);
+        s.forcing.gravity = Vec2::new(0.0, -9.81);
+        for l in 0..layers {
+            for i in 0..floor {
+                let p = Vec2::new(0.5 * dx + i as Real * dx, -0.5 * dx - l as Real * dx);
+                s.boundary.push(p, Vec2::ZERO, 1000.0 * dx * dx, 1000.0, 0);
+            }
+        }
+        s
+    }
+
     /// A closed box `[0, w] × [0, h]` without wall particles holding the
     /// given particles, spacing `dx`, water-like material.
     pub fn box_state(x: &[Vec2], v: &[Vec2], w: Real, h: Real, dx: Real) -> State {

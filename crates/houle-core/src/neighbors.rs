@@ -170,53 +170,13 @@ impl Grid {
         points: &[Vec2],
         mut f: impl FnMut(usize, Vec2, Real),
     ) {
-        let r2max = self.radius * self.radius;
-        let (cx, cy) = self.cell_coords(xi);
-        let y0 = cy.saturating_sub(1);
-        let y1 = (cy + 1).min(self.ny - 1);
-        let mut visit = |c0: usize, c1: usize| {
-            let s = self.cell_start[c0] as usize;
-            let e = self.cell_start[c1] as usize;
-            for &j in &self.order[s..e] {
-                let j = j as usize;
-                let x_ij = self.delta(xi, points[j]);
-                let r2 = x_ij.length_squared();
-                if r2 < r2max {
-                    f(j, x_ij, r2);
-                }
-            }
-        };
-        for row in y0..=y1 {
-            let base = row * self.nx;
-            match self.period_x {
-                None => {
-                    let x0 = cx.saturating_sub(1);
-                    let x1 = (cx + 1).min(self.nx - 1);
-                    visit(base + x0, base + x1 + 1);
-                }
-                Some(_) => {
-                    if self.nx < 3 {
-                        visit(base, base + self.nx);
-                    } else {
-                        let left = (cx + self.nx - 1) % self.nx;
-                        let right = (cx + 1) % self.nx;
-                        if left < right {
-                            visit(base + left, base + right + 1);
-                        } else {
-                            // wraps around: [left, nx) and [0, right]
-                            visit(base + left, base + self.nx);
-                            visit(base, base + right + 1);
-                        }
-                    }
-                }
-            }
-        }
+        self.fold_neighbors(xi, points, (), |(), j, x_ij, r2| f(j, x_ij, r2));
     }
 }
 
 impl Grid {
     /// Fold `f(acc, j, x_ij, r²)` over the same neighbours, in the same
-    /// order, as [`Grid::for_each_neighbor`]. The accumulator is passed by
+    /// order, as [`Grid::for_each_neighbor`] (which calls it). The accumulator is passed by
     /// value, so the inner loop keeps it in registers (a closure that adds
     /// into a captured variable makes the compiler store and reload it at
     /// every neighbour); the non-periodic case subtracts positions without
@@ -233,33 +193,25 @@ impl Grid {
         let (cx, cy) = self.cell_coords(xi);
         let y0 = cy.saturating_sub(1);
         let y1 = (cy + 1).min(self.ny - 1);
+        let periodic = self.period_x.is_some();
         let mut acc = init;
-        match self.period_x {
-            None => {
-                let x0 = cx.saturating_sub(1);
-                let x1 = (cx + 1).min(self.nx - 1);
-                for row in y0..=y1 {
-                    let base = row * self.nx;
-                    let s = self.cell_start[base + x0] as usize;
-                    let e = self.cell_start[base + x1 + 1] as usize;
-                    for &j in &self.order[s..e] {
-                        let j = j as usize;
-                        let x_ij = xi - points[j];
-                        let r2 = x_ij.length_squared();
-                        if r2 < r2max {
-                            acc = f(acc, j, x_ij, r2);
-                        }
+        for row in y0..=y1 {
+            let (cells, nr) = self.row_cells(cx, row);
+            for &(c0, c1) in &cells[..nr] {
+                let s = self.cell_start[c0] as usize;
+                let e = self.cell_start[c1] as usize;
+                for &j in &self.order[s..e] {
+                    let j = j as usize;
+                    let x_ij = if periodic {
+                        self.delta(xi, points[j])
+                    } else {
+                        xi - points[j]
+                    };
+                    let r2 = x_ij.length_squared();
+                    if r2 < r2max {
+                        acc = f(acc, j, x_ij, r2);
                     }
                 }
-            }
-            Some(_) => {
-                // the general path (wrapping rows), through the visitor
-                let mut slot = Some(acc);
-                self.for_each_neighbor(xi, points, |j, x_ij, r2| {
-                    let a = slot.take().expect("accumulator present");
-                    slot = Some(f(a, j, x_ij, r2));
-                });
-                acc = slot.expect("accumulator present");
             }
         }
         acc

@@ -164,6 +164,12 @@ impl PairCache {
         self.len() == 0
     }
 
+    /// Number of fluid and wall neighbours of `i` (itself excluded).
+    #[inline]
+    pub fn neighbours(&self, i: usize) -> usize {
+        (self.start[i + 1] - self.start[i] + self.wstart[i + 1] - self.wstart[i]) as usize
+    }
+
     /// Fluid pairs of `i`: neighbour indices and weighted gradients.
     #[inline]
     pub fn fluid(&self, i: usize) -> (&[u32], &[Vec2]) {

@@ -281,9 +281,6 @@ pub struct Dfsph {
     wall_dk: Vec<Real>,
     /// Per wall particle: ghost velocity `2v_w − Σ_f v_f W_bf/Σ_f W_bf`.
     wall_vg: Vec<Vec2>,
-    /// Fluid and wall neighbours of each particle (itself excluded) at the
-    /// current positions.
-    neighbors: Vec<u32>,
     /// α must be recomputed before the next step (restored state).
     stale_alpha: bool,
     tmp: Vec<Real>,
@@ -332,7 +329,6 @@ impl Dfsph {
             wall_k: Vec::new(),
             wall_dk: Vec::new(),
             wall_vg: Vec::new(),
-            neighbors: Vec::new(),
             stale_alpha: true,
             tmp: Vec::new(),
             permute: PermuteScratch::default(),
@@ -531,10 +527,6 @@ impl Dfsph {
                 0.0
             };
         });
-        self.neighbors.resize(fluid.len(), 0);
-        par::fill(&mut self.neighbors, |i| {
-            (pairs.fluid(i).0.len() + pairs.wall(i).0.len()) as u32
-        });
         self.pairs_key = positions_key(s);
     }
 
@@ -720,13 +712,13 @@ impl Dfsph {
         self.wall_velocity(s);
         Self::rate_pass(s, &self.pairs, &self.wall_vg, &mut self.src);
         let rho = &s.fluid.rho;
-        let nbrs = &self.neighbors;
+        let pairs = &self.pairs;
         match which {
             Solver::Density => par::for_each(&mut self.src, |i, e| {
                 *e = (rho[i] - c.rho0) * share + dt * *e;
             }),
             Solver::Divergence => par::for_each(&mut self.src, |i, e| {
-                if nbrs[i] < c.min_neighbors {
+                if pairs.neighbours(i) < c.min_neighbors as usize {
                     *e = 0.0;
                 }
             }),
@@ -769,9 +761,9 @@ impl Dfsph {
         // warm start: the stiffness of the last step (none for a particle
         // left out of the divergence-free solve), and the walls'
         {
-            let (nbrs, div) = (&self.neighbors, which == Solver::Divergence);
+            let (pairs, div) = (&self.pairs, which == Solver::Divergence);
             par::for_each(&mut warm, |i, k| {
-                *k = if div && nbrs[i] < c.min_neighbors {
+                *k = if div && pairs.neighbours(i) < c.min_neighbors as usize {
                     0.0
                 } else {
                     WARM_START * *k
@@ -1143,21 +1135,7 @@ mod tests {
     #[test]
     fn an_outside_edit_rebuilds_the_pairs() {
         let dx = 0.02;
-        let mut x = Vec::new();
-        for j in 0..10 {
-            for i in 0..8 {
-                x.push(Vec2::new(0.01 + i as Real * dx, 0.01 + j as Real * dx));
-            }
-        }
-        let v = vec![Vec2::ZERO; x.len()];
-        let mut s = crate::testing::box_state(&x, &v, 0.4, 0.4, dx);
-        s.forcing.gravity = Vec2::new(0.0, -9.81);
-        for l in 0..3 {
-            for i in 0..20 {
-                let p = Vec2::new(0.01 + i as Real * dx, -0.01 - l as Real * dx);
-                s.boundary.push(p, Vec2::ZERO, 1000.0 * dx * dx, 1000.0, 0);
-            }
-        }
+        let s = crate::testing::block_on_floor((8, 10), (20, 3), 0.4, 0.4, dx);
         let mut w = crate::World::new(s, ModelKind::Dfsph.build(ParamSet::new(&PARAMS)));
         for _ in 0..3 {
             w.step(1.0).unwrap();

@@ -749,24 +749,8 @@ mod tests {
         for diffusion in ["fourtakas2019", "antuono2010"] {
             let run = |simd_on: bool| {
                 crate::simd::set_enabled(simd_on);
-                let dx = 0.02;
-                let mut x = Vec::new();
-                for j in 0..12 {
-                    for i in 0..8 {
-                        x.push(Vec2::new(0.01 + i as Real * dx, 0.01 + j as Real * dx));
-                    }
-                }
-                let v = vec![Vec2::ZERO; x.len()];
-                let mut s = box_state(&x, &v, 0.5, 0.4, dx);
-                s.forcing.gravity = Vec2::new(0.0, -9.81);
+                let mut s = crate::testing::block_on_floor((8, 12), (25, 2), 0.5, 0.4, 0.02);
                 s.material.nu = 1e-6;
-                // a floor of wall particles, two layers
-                for l in 0..2 {
-                    for i in 0..25 {
-                        let p = Vec2::new(0.01 + i as Real * dx, -0.01 - l as Real * dx);
-                        s.boundary.push(p, Vec2::ZERO, 1000.0 * dx * dx, 1000.0, 0);
-                    }
-                }
                 let mut params = ParamSet::new(&PARAMS);
                 params.set_choice("diffusion", diffusion).unwrap();
                 let mut w = crate::World::new(s, ModelKind::Wcsph.build(params));
