@@ -107,10 +107,10 @@ fn main() -> ExitCode {
                 ExitCode::SUCCESS
             }
         },
-        Some(Command::Run(args)) => run::main(args),
-        Some(Command::Resume(args)) => resume::main(args),
+        Some(Command::Run(args)) => run::on_pool(args.threads, || run::main(args)),
+        Some(Command::Resume(args)) => run::on_pool(args.threads, || resume::main(args)),
         Some(Command::Gui(args)) => gui::main(args),
-        Some(Command::Validate(args)) => validate::main(args),
+        Some(Command::Validate(args)) => run::on_pool(args.threads, || validate::main(args)),
         Some(Command::Bench(args)) => bench::main(args),
     }
 }

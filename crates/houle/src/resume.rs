@@ -325,8 +325,7 @@ pub fn main(args: ResumeArgs) -> ExitCode {
         eprintln!("error: {msg}");
         ExitCode::from(code)
     };
-    if let Err(e) = run::set_threads(args.threads)
-        .and_then(|()| run::check_t_end(args.t_end))
+    if let Err(e) = run::check_t_end(args.t_end)
         .and_then(|()| run::check_interval(args.checkpoint_every).map(|_| ()))
     {
         return fail(2, e);

@@ -85,8 +85,22 @@ fn fail(code: u8, msg: impl std::fmt::Display) -> ExitCode {
     ExitCode::from(code)
 }
 
+/// Sizes the global thread pool (`--threads N`) and runs `job` on one of
+/// its workers. A job started from the main thread would hand every
+/// parallel loop to the pool and sleep until it ends: two thread switches
+/// per loop, which cost `dfsph` (tens of short loops per step) a fifth of
+/// its time at 10k particles on one thread. A bad `--threads` is bad input
+/// (exit code 2).
+pub fn on_pool(threads: Option<usize>, job: impl FnOnce() -> ExitCode + Send) -> ExitCode {
+    if let Err(e) = set_threads(threads) {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
+    rayon::scope(|_| job())
+}
+
 /// Sizes the global thread pool (`--threads N`, 1 ≤ N ≤ 1024).
-pub fn set_threads(threads: Option<usize>) -> Result<(), String> {
+fn set_threads(threads: Option<usize>) -> Result<(), String> {
     if let Some(n) = threads {
         if n == 0 || n > 1024 {
             return Err(format!(
@@ -122,7 +136,6 @@ pub(crate) fn check_t_end(t: Option<f64>) -> Result<(), String> {
 }
 
 fn configure(args: RunArgs) -> Result<(Config, World, Vec<Probe>), String> {
-    set_threads(args.threads)?;
     check_t_end(args.t_end)?;
     let checkpoint_every = check_interval(args.checkpoint_every)?;
     let mut overrides = args.set.clone();

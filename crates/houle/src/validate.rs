@@ -33,10 +33,6 @@ pub fn main(args: ValidateArgs) -> ExitCode {
         }
         return ExitCode::SUCCESS;
     }
-    if let Err(e) = crate::run::set_threads(args.threads) {
-        eprintln!("error: {e}");
-        return ExitCode::from(2);
-    }
     let mut selected = Vec::new();
     for name in &args.cases {
         match houle_validate::case(name) {
