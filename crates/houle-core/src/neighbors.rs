@@ -18,6 +18,10 @@
 
 use crate::{Real, Vec2};
 
+/// Most cells a [`Grid`] has (about: up to three times this for a domain
+/// much longer than wide): 4·10⁶ cells, 16 MB of cell starts.
+pub const MAX_CELLS: usize = 1 << 22;
+
 /// A dense uniform grid over a rectangle, with particle indices sorted by cell.
 #[derive(Clone, Debug)]
 pub struct Grid {
@@ -39,23 +43,31 @@ pub struct Grid {
 impl Grid {
     /// A grid covering `[min, max]` (m) for a search radius `radius` (m).
     /// With `period_x = Some(L)`, x is periodic over `[min.x, min.x + L)`.
+    ///
+    /// Cells are `radius` wide, or wider where that would make more than
+    /// about [`MAX_CELLS`] of them (a search radius tiny against the
+    /// domain): any cell at least `radius` wide finds the same neighbours.
     pub fn new(min: Vec2, max: Vec2, radius: Real, period_x: Option<Real>) -> Self {
         let ext = (max - min).max(Vec2::splat(radius));
+        let cap = MAX_CELLS as Real;
+        let side = radius
+            .max((ext.x * ext.y / cap).sqrt())
+            .max(ext.x.max(ext.y) / cap);
         let (nx, cell_x) = match period_x {
             Some(l) => {
-                let nx = ((l / radius).floor() as usize).max(1);
+                let nx = ((l / side).floor() as usize).max(1);
                 (nx, l / nx as Real)
             }
             None => {
-                let nx = ((ext.x / radius).ceil() as usize).max(1);
-                (nx, radius)
+                let nx = ((ext.x / side).ceil() as usize).max(1);
+                (nx, side)
             }
         };
-        let ny = ((ext.y / radius).ceil() as usize).max(1);
+        let ny = ((ext.y / side).ceil() as usize).max(1);
         Grid {
             origin: min,
             cell_x,
-            cell_y: radius,
+            cell_y: side,
             nx,
             ny,
             radius,
@@ -437,6 +449,29 @@ mod tests {
                 v
             })
             .collect()
+    }
+
+    /// A search radius tiny against the domain (a seed-spring scene with
+    /// 10 µm particles in a 1 m box asked for 2.5·10⁹ cells, and the
+    /// memory ran out) gets wider cells, at most about MAX_CELLS of them,
+    /// and the same neighbours as brute force, periodic or not.
+    #[test]
+    fn tiny_radius_caps_the_cells() {
+        let radius = 1e-5;
+        let pts: Vec<Vec2> = (0..400)
+            .map(|k| Vec2::new(0.3 + 4e-6 * (k % 20) as Real, 0.4 + 7e-6 * (k / 20) as Real))
+            .collect();
+        for period in [None, Some(1.0)] {
+            let mut grid = Grid::new(Vec2::ZERO, Vec2::new(1.0, 1.0), radius, period);
+            let (nx, ny) = grid.dims();
+            assert!(nx * ny <= 3 * MAX_CELLS, "{nx} x {ny} cells");
+            grid.rebuild(&pts);
+            let sets = grid_sets(&grid, &pts);
+            for (i, s) in sets.iter().enumerate() {
+                assert_eq!(s, &brute_force_neighbors(pts[i], &pts, radius, period));
+            }
+            assert!(sets.iter().any(|s| s.len() > 1));
+        }
     }
 
     proptest! {
