@@ -98,7 +98,6 @@
 use super::{BodyForce, Model, ModelKind};
 use crate::domain::Side;
 use crate::kernel::{Kernel, KernelKind};
-use crate::neighbors::NeighborList;
 use crate::pairs::{PairCache, PairWeights};
 use crate::params::{ParamDecl, ParamSet};
 use crate::particles::PermuteScratch;
@@ -498,19 +497,17 @@ impl Dfsph {
         self.alpha.resize(fluid.len(), 0.0);
         par::for_each2(&mut fluid.rho, &mut self.alpha, |i, rho, alpha| {
             let xi = fx[i];
-            // Σ_j m_j W_ij, the particle itself (r = 0) included
-            let sum_w = |nb: &NeighborList, m: &[Real]| -> Real {
-                let mut a = 0.0;
-                for (e, &j) in nb.js().iter().enumerate() {
-                    a += m[j as usize] * c.w(nb.r2[e].sqrt());
-                }
-                a
-            };
-            let rhoi = NeighborList::with(|nb| {
-                let own = fm[i] * c.w(0.0);
-                let f = grid.fold_neighbor_lists(xi, fx, nb, own, |a, nb| a + sum_w(nb, fm));
-                bgrid.fold_neighbor_lists(xi, &b.x, nb, f, |a, nb| a + sum_w(nb, &b.m))
-            });
+            // the sum over the cached pairs (the neighbours found while
+            // building them), with the same minimum image
+            let mut rhoi = fm[i] * c.w(0.0);
+            for &j in pairs.fluid(i).0 {
+                let j = j as usize;
+                rhoi += fm[j] * c.w(grid.delta(xi, fx[j]).length());
+            }
+            for &w in pairs.wall(i).0 {
+                let w = w as usize;
+                rhoi += b.m[w] * c.w(bgrid.delta(xi, b.x[w]).length());
+            }
             let (mut sum_grad, mut sum_sq) = (Vec2::ZERO, 0.0);
             for g in pairs.fluid(i).1 {
                 sum_grad += *g;
@@ -543,45 +540,39 @@ impl Dfsph {
             bgrid,
             ..
         } = s;
-        let (fx, fv, frho, fm) = (&fluid.x, &fluid.v, &fluid.rho, &fluid.m);
+        let (fx, fv, frho) = (&fluid.x, &fluid.v, &fluid.rho);
+        let pairs = &self.pairs;
         par::fill(&mut fluid.a, |i| {
             let (xi, vi, rhoi) = (fx[i], fv[i], frho[i]);
             let mut a = body;
-            let mut pair = |x_ij: Vec2, r2: Real, v_ij: Vec2, mj: Real, rhoj: Real, lam: bool| {
-                let r = r2.sqrt();
-                let grad_w_ij = c.grad(x_ij, r);
+            // `g` is the cached m_j ∇W_ij (ψ_b ∇W_ib for a wall sample)
+            let mut pair = |x_ij: Vec2, g: Vec2, v_ij: Vec2, rhoj: Real, lam: bool| {
+                let r2 = x_ij.length_squared();
                 let vr = v_ij.dot(x_ij);
                 if vr < 0.0 && c.alpha > 0.0 {
                     let mu_ij = c.h * vr / (r2 + c.eta2);
                     let pi_ij = -c.alpha * c.c0 * mu_ij / (0.5 * (rhoi + rhoj));
-                    a -= grad_w_ij * (mj * pi_ij);
+                    a -= g * pi_ij;
                 }
                 if lam && c.nu > 0.0 {
-                    let xg = x_ij.dot(grad_w_ij);
-                    a += v_ij * (mj * c.nu * (rhoi + rhoj) / (rhoi * rhoj) * xg / (r2 + c.eta2_nu));
+                    let xg = x_ij.dot(g);
+                    a += v_ij * (c.nu * (rhoi + rhoj) / (rhoi * rhoj) * xg / (r2 + c.eta2_nu));
                 }
             };
-            NeighborList::with(|nb| {
-                grid.fold_neighbor_lists(xi, fx, nb, (), |(), nb| {
-                    for (e, &j) in nb.js().iter().enumerate() {
-                        let j = j as usize;
-                        pair(nb.x_ij(e), nb.r2[e], vi - fv[j], fm[j], frho[j], true);
-                    }
-                });
-                bgrid.fold_neighbor_lists(xi, &b.x, nb, (), |(), nb| {
-                    for (e, &w) in nb.js().iter().enumerate() {
-                        let w = w as usize;
-                        pair(nb.x_ij(e), nb.r2[e], vi - b.vw[w], b.m[w], rhoi, c.no_slip);
-                    }
-                });
-            });
+            let (js, gs) = pairs.fluid(i);
+            for (&j, &g) in js.iter().zip(gs) {
+                let j = j as usize;
+                pair(grid.delta(xi, fx[j]), g, vi - fv[j], frho[j], true);
+            }
+            let (ws, gs) = pairs.wall(i);
+            for (&w, &g) in ws.iter().zip(gs) {
+                let w = w as usize;
+                pair(bgrid.delta(xi, b.x[w]), g, vi - b.vw[w], rhoi, c.no_slip);
+            }
             a
         });
     }
 
-    /// Once per solve (positions fixed): `Σ_f W_bf` of every wall particle
-    /// and, with `g`, the hydrostatic offset `g·Σ_f x_bf W_bf/Σ_f W_bf` of
-    /// its extrapolated stiffness (Adami et al. 2012), else 0.
     fn wall_geometry(&mut self, s: &State, g: Option<Vec2>) {
         let (f, b) = (&s.fluid, &s.boundary);
         let nb = b.len();
@@ -829,33 +820,24 @@ impl Dfsph {
             ..
         } = s;
         let (fx, frho, fm) = (&fluid.x, &fluid.rho, &fluid.m);
-        let raw = &self.dk;
+        let (raw, pairs) = (&self.dk, &self.pairs);
         par::fill(&mut fluid.p, |i| {
-            NeighborList::with(|nb| {
-                // the particle itself (r = 0), then its neighbours
-                let v = fm[i] / frho[i] * c.w(0.0);
-                let own = (v * raw[i], v);
-                let acc = grid.fold_neighbor_lists(fx[i], fx, nb, own, |(mut num, mut den), nb| {
-                    for (e, &j) in nb.js().iter().enumerate() {
-                        let j = j as usize;
-                        let v = fm[j] / frho[j] * c.w(nb.r2[e].sqrt());
-                        num += v * raw[j];
-                        den += v;
-                    }
-                    (num, den)
-                });
-                let (num, den) =
-                    bgrid.fold_neighbor_lists(fx[i], &b.x, nb, acc, |(mut num, mut den), nb| {
-                        for (e, &w) in nb.js().iter().enumerate() {
-                            let w = w as usize;
-                            let v = b.m[w] / c.rho0 * c.w(nb.r2[e].sqrt());
-                            num += v * b.p[w];
-                            den += v;
-                        }
-                        (num, den)
-                    });
-                if den > 0.0 { num / den } else { 0.0 }
-            })
+            let xi = fx[i];
+            let v = fm[i] / frho[i] * c.w(0.0);
+            let (mut num, mut den) = (v * raw[i], v);
+            for &j in pairs.fluid(i).0 {
+                let j = j as usize;
+                let v = fm[j] / frho[j] * c.w(grid.delta(xi, fx[j]).length());
+                num += v * raw[j];
+                den += v;
+            }
+            for &w in pairs.wall(i).0 {
+                let w = w as usize;
+                let v = b.m[w] / c.rho0 * c.w(bgrid.delta(xi, b.x[w]).length());
+                num += v * b.p[w];
+                den += v;
+            }
+            if den > 0.0 { num / den } else { 0.0 }
         });
     }
 
