@@ -1,45 +1,200 @@
-//! Neighbour lists with their kernel gradients, kept while the positions do
-//! not change, for solvers that sweep the same neighbourhoods many times
-//! (the pressure iterations of DFSPH: Bender & Koschier 2017 keep the
-//! neighbourhoods of a step too).
+//! Neighbour lists with their kernel values and gradients, kept while the
+//! positions do not change, for solvers that sweep the same neighbourhoods
+//! many times (the pressure iterations of DFSPH: Bender & Koschier 2017
+//! keep the neighbourhoods of a step too).
 //!
 //! [`PairCache::build`] finds every particle's fluid and wall neighbours
-//! once (two sweeps of the grid: count, then fill) and stores, per pair,
-//! the neighbour's index and a weighted gradient `g_ij = s_j ∇_i W(x_ij)`
-//! (`s_j` the caller's weight, a mass say). An iteration then reads the
-//! pairs in order instead of searching the grid, taking square roots and
-//! evaluating the kernel again. The lists are in the order of
-//! [`Grid::fold_neighbor_lists`], so sums over them are deterministic.
+//! in one sweep of the grid and stores, per pair, the neighbour's index,
+//! the kernel value `W(r_ij)` and a weighted gradient
+//! `g_ij = s_j ∇_i W(x_ij)` (`s_j` the caller's weight, a mass say). An
+//! iteration then reads the pairs in order instead of searching the grid,
+//! taking square roots and evaluating the kernel again. The lists are in
+//! the order of [`Grid::fold_neighbor_lists`], so sums over them are
+//! deterministic.
 //!
-//! Memory: 20 bytes per pair (a `u32` and a [`Vec2`]), about 560 bytes per
-//! particle at h = 1.5·dx (28 neighbours).
+//! The lists live in blocks of [`BLOCK`] consecutive particles, each block
+//! filled by one task: one grid sweep (no count sweep before it), any
+//! number of threads giving the same lists, and the blocks' storage reused
+//! from one build to the next (no allocation once the lists have grown to
+//! their size).
+//!
+//! Values are stored in single precision ([`Grad32`], `f32`), computed in
+//! double and widened back on reading (exactly): 16 bytes per pair (a
+//! `u32` index, two `f32` gradient components and an `f32` kernel value),
+//! about 450 bytes per particle at h = 1.5·dx (28 neighbours). The pressure
+//! iterations stream these lists; their rounding (a relative 6·10⁻⁸) is far
+//! below the solvers' tolerances (10⁻³ of ρ0).
 
 use crate::neighbors::{Grid, NeighborList};
 use crate::{Real, Vec2, par};
 
-/// The fluid–fluid and fluid–wall pairs of every fluid particle.
+/// Particles per block of lists.
+pub const BLOCK: usize = 256;
+
+/// A kernel gradient in single precision (8 bytes), widened to a [`Vec2`]
+/// with [`Grad32::get`].
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Grad32 {
+    /// x component.
+    pub x: f32,
+    /// y component.
+    pub y: f32,
+}
+
+impl Grad32 {
+    /// `g` rounded to single precision.
+    #[inline]
+    pub fn new(g: Vec2) -> Self {
+        Grad32 {
+            x: g.x as f32,
+            y: g.y as f32,
+        }
+    }
+    /// The stored gradient in double precision (exact).
+    #[inline]
+    pub fn get(self) -> Vec2 {
+        Vec2::new(Real::from(self.x), Real::from(self.y))
+    }
+}
+
+/// The pairs of one particle: neighbour indices, weighted gradients (empty
+/// for [`PairCache::wall_side`]) and kernel values, of equal lengths.
+#[derive(Clone, Copy, Debug)]
+pub struct Pairs<'a> {
+    /// Neighbour indices.
+    pub j: &'a [u32],
+    /// Weighted gradients `s_j ∇_i W(x_ij)`.
+    pub g: &'a [Grad32],
+    /// Kernel values `W(r_ij)`.
+    pub w: &'a [f32],
+}
+
+impl Pairs<'_> {
+    /// `(j, W(r_ij))` of every pair.
+    #[inline]
+    pub fn kernel(&self) -> impl Iterator<Item = (usize, Real)> + '_ {
+        self.j
+            .iter()
+            .zip(self.w)
+            .map(|(&j, &w)| (j as usize, Real::from(w)))
+    }
+    /// `(j, g_ij)` of every pair.
+    #[inline]
+    pub fn grads(&self) -> impl Iterator<Item = (usize, Vec2)> + '_ {
+        self.j
+            .iter()
+            .zip(self.g)
+            .map(|(&j, g)| (j as usize, g.get()))
+    }
+}
+
+/// The fluid pair lists of a block of [`BLOCK`] consecutive particles
+/// (fewer in the last block): particle `l`'s pairs are
+/// `j[start[l]..start[l + 1]]`, `g` likewise.
+#[derive(Clone, Copy, Debug)]
+pub struct BlockPairs<'a> {
+    /// Segment offsets, one more than the particles.
+    pub start: &'a [u32],
+    /// Neighbour indices.
+    pub j: &'a [u32],
+    /// Weighted gradients.
+    pub g: &'a [Grad32],
+}
+
+/// The lists of [`BLOCK`] consecutive points.
 #[derive(Clone, Debug, Default)]
-pub struct PairCache {
-    /// Fluid pairs of particle i: `start[i]..start[i + 1]`.
+struct Block {
+    /// Pairs of the block's point `l`: `start[l]..start[l + 1]`.
     start: Vec<u32>,
     j: Vec<u32>,
-    g: Vec<Vec2>,
-    /// Wall pairs of particle i: `wstart[i]..wstart[i + 1]`.
-    wstart: Vec<u32>,
-    w: Vec<u32>,
-    wg: Vec<Vec2>,
-    /// Fluid neighbours of wall particle b with `W_bf`:
-    /// `bstart[b]..bstart[b + 1]` (see [`PairCache::build_wall_side`]).
-    bstart: Vec<u32>,
-    bf: Vec<u32>,
-    bw: Vec<Real>,
+    g: Vec<Grad32>,
+    w: Vec<f32>,
+}
+
+/// Neighbour lists of a set of points among another, in blocks.
+#[derive(Clone, Debug, Default)]
+struct Lists {
+    n: usize,
+    blocks: Vec<Block>,
+}
+
+impl Lists {
+    /// The neighbours of every point of `x` among `pts` (sorted into
+    /// `grid`, `0 < r < radius`): index, `grad(j, x_ij, r)` when
+    /// `with_grad`, and `w(r)`.
+    fn build<G, K>(&mut self, grid: &Grid, x: &[Vec2], pts: &[Vec2], grad: Option<&G>, w: &K)
+    where
+        G: Fn(usize, Vec2, Real) -> Vec2 + Sync,
+        K: Fn(Real) -> Real + Sync,
+    {
+        let n = x.len();
+        self.n = n;
+        self.blocks.resize_with(n.div_ceil(BLOCK), Block::default);
+        par::for_each_coarse(&mut self.blocks, |b, blk| {
+            let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+            blk.start.clear();
+            blk.j.clear();
+            blk.g.clear();
+            blk.w.clear();
+            blk.start.push(0);
+            NeighborList::with(|nb| {
+                for &xi in &x[lo..hi] {
+                    grid.fold_neighbor_lists(xi, pts, nb, (), |(), nb| {
+                        let js = nb.js();
+                        blk.j.extend_from_slice(js);
+                        for (e, &j) in js.iter().enumerate() {
+                            let r = nb.r2[e].sqrt();
+                            if let Some(grad) = grad {
+                                blk.g.push(Grad32::new(grad(j as usize, nb.x_ij(e), r)));
+                            }
+                            blk.w.push(w(r) as f32);
+                        }
+                    });
+                    blk.start.push(blk.j.len() as u32);
+                }
+            });
+        });
+    }
+
+    #[inline(always)]
+    fn count(&self, i: usize) -> usize {
+        let s = &self.blocks[i / BLOCK].start;
+        let l = i % BLOCK;
+        (s[l + 1] - s[l]) as usize
+    }
+
+    #[inline(always)]
+    fn get(&self, i: usize) -> Pairs<'_> {
+        let blk = &self.blocks[i / BLOCK];
+        let l = i % BLOCK;
+        let (s, e) = (blk.start[l] as usize, blk.start[l + 1] as usize);
+        Pairs {
+            j: &blk.j[s..e],
+            g: if blk.g.is_empty() { &[] } else { &blk.g[s..e] },
+            w: &blk.w[s..e],
+        }
+    }
+}
+
+/// The fluid–fluid and fluid–wall pairs of every fluid particle, and the
+/// fluid neighbours of every wall particle.
+#[derive(Clone, Debug, Default)]
+pub struct PairCache {
+    fluid: Lists,
+    wall: Lists,
+    /// Fluid neighbours of the wall particles with `W_bf` (see
+    /// [`PairCache::build_wall_side`]).
+    side: Lists,
 }
 
 /// What a weighted pair gradient is made of: `grad(x_ij, r)` (1/m³, for
-/// `0 < r`) times the weight of the neighbour.
-pub struct PairWeights<'a, G: Fn(Vec2, Real) -> Vec2 + Sync> {
+/// `0 < r`) times the weight of the neighbour; and the kernel `w(r)`.
+pub struct PairWeights<'a, G: Fn(Vec2, Real) -> Vec2 + Sync, K: Fn(Real) -> Real + Sync> {
     /// `∇_i W(x_ij)` for `x_ij` at distance `r > 0`.
     pub grad: G,
+    /// `W(r)`.
+    pub w: K,
     /// Weight of fluid neighbour `j` (`m_j`, say).
     pub fluid: &'a [Real],
     /// Weight of wall neighbour `b` (`ψ_b`, say).
@@ -49,42 +204,21 @@ pub struct PairWeights<'a, G: Fn(Vec2, Real) -> Vec2 + Sync> {
 impl PairCache {
     /// Find the pairs of the fluid points `x` (sorted into `grid`) with the
     /// fluid (`0 < r < radius`) and with the wall points `bx` (sorted into
-    /// `bgrid`), and their weighted gradients. Reuses the storage.
-    pub fn build<G: Fn(Vec2, Real) -> Vec2 + Sync>(
+    /// `bgrid`), with their kernel values and weighted gradients. Reuses
+    /// the storage.
+    pub fn build<G: Fn(Vec2, Real) -> Vec2 + Sync, K: Fn(Real) -> Real + Sync>(
         &mut self,
         grid: &Grid,
         x: &[Vec2],
         bgrid: &Grid,
         bx: &[Vec2],
-        wt: &PairWeights<'_, G>,
+        wt: &PairWeights<'_, G, K>,
     ) {
-        let n = x.len();
-        Self::count(grid, x, x, &mut self.start);
-        Self::count(bgrid, x, bx, &mut self.wstart);
-        let (np, nw) = (self.start[n] as usize, self.wstart[n] as usize);
-        self.j.resize(np, 0);
-        self.g.resize(np, Vec2::ZERO);
-        self.w.resize(nw, 0);
-        self.wg.resize(nw, Vec2::ZERO);
         let (fw, bw, grad) = (wt.fluid, wt.wall, &wt.grad);
-        Self::fill(
-            grid,
-            x,
-            x,
-            &self.start,
-            &mut self.j,
-            &mut self.g,
-            |j, x_ij, r| grad(x_ij, r) * fw[j],
-        );
-        Self::fill(
-            bgrid,
-            x,
-            bx,
-            &self.wstart,
-            &mut self.w,
-            &mut self.wg,
-            |b, x_ib, r| grad(x_ib, r) * bw[b],
-        );
+        let gf = |j: usize, x_ij: Vec2, r: Real| grad(x_ij, r) * fw[j];
+        self.fluid.build(grid, x, x, Some(&gf), &wt.w);
+        let gb = |b: usize, x_ib: Vec2, r: Real| grad(x_ib, r) * bw[b];
+        self.wall.build(bgrid, x, bx, Some(&gb), &wt.w);
     }
 
     /// The fluid neighbours `f` of every wall point of `bx` (`0 < r <
@@ -98,65 +232,13 @@ impl PairCache {
         bx: &[Vec2],
         w: impl Fn(Real) -> Real + Sync,
     ) {
-        Self::count(grid, bx, x, &mut self.bstart);
-        let np = self.bstart[bx.len()] as usize;
-        self.bf.resize(np, 0);
-        self.bw.resize(np, 0.0);
-        Self::fill(
-            grid,
-            bx,
-            x,
-            &self.bstart,
-            &mut self.bf,
-            &mut self.bw,
-            |_, _, r| w(r),
-        );
-    }
-
-    /// `start` = exclusive prefix sums of the neighbour counts of `x` among
-    /// `pts` (n + 1 entries).
-    fn count(grid: &Grid, x: &[Vec2], pts: &[Vec2], start: &mut Vec<u32>) {
-        let n = x.len();
-        start.resize(n + 1, 0);
-        par::fill(&mut start[1..], |i| {
-            NeighborList::with(|nb| {
-                grid.fold_neighbor_lists(x[i], pts, nb, 0u32, |c, nb| c + nb.len() as u32)
-            })
-        });
-        start[0] = 0;
-        for i in 0..n {
-            start[i + 1] += start[i];
-        }
-    }
-
-    /// The pairs of every point of `x` among `pts`, into the segments of
-    /// `start`: the neighbour's index and `value(j, x_ij, r)`.
-    fn fill<T: Send + Copy, V: Fn(usize, Vec2, Real) -> T + Sync>(
-        grid: &Grid,
-        x: &[Vec2],
-        pts: &[Vec2],
-        start: &[u32],
-        j_out: &mut [u32],
-        v_out: &mut [T],
-        value: V,
-    ) {
-        par::fill_segments(start, j_out, v_out, |i, js, vs| {
-            NeighborList::with(|nb| {
-                let k = grid.fold_neighbor_lists(x[i], pts, nb, 0usize, |k, nb| {
-                    for (e, &j) in nb.js().iter().enumerate() {
-                        js[k + e] = j;
-                        vs[k + e] = value(j as usize, nb.x_ij(e), nb.r2[e].sqrt());
-                    }
-                    k + nb.len()
-                });
-                debug_assert_eq!(k, js.len());
-            })
-        });
+        let none: Option<&fn(usize, Vec2, Real) -> Vec2> = None;
+        self.side.build(grid, bx, x, none, &w);
     }
 
     /// Number of fluid particles the cache was built for.
     pub fn len(&self) -> usize {
-        self.start.len().saturating_sub(1)
+        self.fluid.n
     }
 
     /// Whether it holds no particle.
@@ -167,29 +249,43 @@ impl PairCache {
     /// Number of fluid and wall neighbours of `i` (itself excluded).
     #[inline]
     pub fn neighbours(&self, i: usize) -> usize {
-        (self.start[i + 1] - self.start[i] + self.wstart[i + 1] - self.wstart[i]) as usize
+        self.fluid.count(i) + self.wall.count(i)
     }
 
-    /// Fluid pairs of `i`: neighbour indices and weighted gradients.
+    /// The fluid pairs of block `b` (particles `b·BLOCK..`), for loops
+    /// over a whole block; [`PairCache::blocks`] blocks in all.
     #[inline]
-    pub fn fluid(&self, i: usize) -> (&[u32], &[Vec2]) {
-        let (s, e) = (self.start[i] as usize, self.start[i + 1] as usize);
-        (&self.j[s..e], &self.g[s..e])
+    pub fn fluid_block(&self, b: usize) -> BlockPairs<'_> {
+        let blk = &self.fluid.blocks[b];
+        BlockPairs {
+            start: &blk.start,
+            j: &blk.j,
+            g: &blk.g,
+        }
     }
 
-    /// Wall pairs of `i`: wall indices and weighted gradients.
-    #[inline]
-    pub fn wall(&self, i: usize) -> (&[u32], &[Vec2]) {
-        let (s, e) = (self.wstart[i] as usize, self.wstart[i + 1] as usize);
-        (&self.w[s..e], &self.wg[s..e])
+    /// Number of blocks (`len().div_ceil(BLOCK)`).
+    pub fn blocks(&self) -> usize {
+        self.fluid.blocks.len()
     }
 
-    /// Fluid neighbours of wall particle `b` and their `W_bf`
-    /// (after [`PairCache::build_wall_side`]).
+    /// Fluid pairs of `i`.
     #[inline]
-    pub fn wall_side(&self, b: usize) -> (&[u32], &[Real]) {
-        let (s, e) = (self.bstart[b] as usize, self.bstart[b + 1] as usize);
-        (&self.bf[s..e], &self.bw[s..e])
+    pub fn fluid(&self, i: usize) -> Pairs<'_> {
+        self.fluid.get(i)
+    }
+
+    /// Wall pairs of `i`.
+    #[inline]
+    pub fn wall(&self, i: usize) -> Pairs<'_> {
+        self.wall.get(i)
+    }
+
+    /// Fluid neighbours of wall particle `b` and their `W_bf` (after
+    /// [`PairCache::build_wall_side`]; no gradients).
+    #[inline]
+    pub fn wall_side(&self, b: usize) -> Pairs<'_> {
+        self.side.get(b)
     }
 }
 
@@ -224,58 +320,65 @@ mod tests {
         let m: Vec<Real> = (0..x.len()).map(|i| 1.0 + i as Real * 0.01).collect();
         let psi: Vec<Real> = (0..bx.len()).map(|i| 2.0 + i as Real * 0.1).collect();
         let grad = |x_ij: Vec2, r: Real| x_ij * (1.0 / (r + 1.0));
+        let kern = |r: Real| 1.0 / (1.0 + r);
         let mut c = PairCache::default();
-        c.build(
-            &grid,
-            &x,
-            &bgrid,
-            &bx,
-            &PairWeights {
-                grad,
-                fluid: &m,
-                wall: &psi,
-            },
-        );
+        // built twice: the second build reuses the first one's blocks
+        for _ in 0..2 {
+            c.build(
+                &grid,
+                &x,
+                &bgrid,
+                &bx,
+                &PairWeights {
+                    grad,
+                    w: kern,
+                    fluid: &m,
+                    wall: &psi,
+                },
+            );
+        }
         assert_eq!(c.len(), x.len());
         for i in 0..x.len() {
-            let (js, gs) = c.fluid(i);
-            let mut got: Vec<usize> = js.iter().map(|&j| j as usize).collect();
+            let p = c.fluid(i);
+            let mut got: Vec<usize> = p.j.iter().map(|&j| j as usize).collect();
             got.sort_unstable();
             let want: Vec<usize> = brute_force_neighbors(x[i], &x, r, None)
                 .into_iter()
                 .filter(|&j| (x[i] - x[j]).length_squared() > 0.0)
                 .collect();
             assert_eq!(got, want, "fluid neighbours of {i}");
-            for (&j, &g) in js.iter().zip(gs) {
-                let d = x[i] - x[j as usize];
-                assert_eq!(g, grad(d, d.length()) * m[j as usize]);
+            assert_eq!(c.neighbours(i), want.len() + c.wall(i).j.len());
+            for ((j, g), (_, w)) in p.grads().zip(p.kernel()) {
+                let d = x[i] - x[j];
+                assert_eq!(g, Grad32::new(grad(d, d.length()) * m[j]).get());
+                assert_eq!(w, Real::from(kern(d.length()) as f32));
             }
-            let (ws, wgs) = c.wall(i);
-            let mut got: Vec<usize> = ws.iter().map(|&w| w as usize).collect();
+            let p = c.wall(i);
+            let mut got: Vec<usize> = p.j.iter().map(|&w| w as usize).collect();
             got.sort_unstable();
             assert_eq!(
                 got,
                 brute_force_neighbors(x[i], &bx, r, None),
                 "wall neighbours of {i}"
             );
-            for (&w, &g) in ws.iter().zip(wgs) {
-                let d = x[i] - bx[w as usize];
-                assert_eq!(g, grad(d, d.length()) * psi[w as usize]);
+            for (w, g) in p.grads() {
+                let d = x[i] - bx[w];
+                assert_eq!(g, Grad32::new(grad(d, d.length()) * psi[w]).get());
             }
         }
-        let kern = |r: Real| 1.0 / (1.0 + r);
         c.build_wall_side(&grid, &x, &bx, kern);
         for (b, &p) in bx.iter().enumerate() {
-            let (fs, ws) = c.wall_side(b);
-            let mut got: Vec<usize> = fs.iter().map(|&f| f as usize).collect();
+            let side = c.wall_side(b);
+            assert!(side.g.is_empty());
+            let mut got: Vec<usize> = side.j.iter().map(|&f| f as usize).collect();
             got.sort_unstable();
             assert_eq!(
                 got,
                 brute_force_neighbors(p, &x, r, None),
                 "fluid of wall {b}"
             );
-            for (&f, &w) in fs.iter().zip(ws) {
-                assert_eq!(w, kern((p - x[f as usize]).length()));
+            for (f, w) in side.kernel() {
+                assert_eq!(w, Real::from(kern((p - x[f]).length()) as f32));
             }
         }
     }

@@ -40,6 +40,48 @@ pub fn for_each<T: Send, F: Fn(usize, &mut T) + Sync + Send>(out: &mut [T], f: F
     }
 }
 
+/// Call `f(i, &mut out[i])` for every `i`, one task per element: for a
+/// few coarse items (blocks of particles), where [`for_each`] would keep
+/// fewer than 256 of them on one thread.
+#[inline]
+pub fn for_each_coarse<T: Send, F: Fn(usize, &mut T) + Sync + Send>(out: &mut [T], f: F) {
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        out.par_iter_mut().enumerate().for_each(|(i, o)| f(i, o));
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        for (i, o) in out.iter_mut().enumerate() {
+            f(i, o);
+        }
+    }
+}
+
+/// Call `f(c, chunk)` for every chunk of `size` consecutive elements of
+/// `out` (chunk `c` starts at `c·size`; the last may be shorter), one task
+/// per chunk.
+#[inline]
+pub fn for_each_chunk<T: Send, F: Fn(usize, &mut [T]) + Sync + Send>(
+    out: &mut [T],
+    size: usize,
+    f: F,
+) {
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        out.par_chunks_mut(size)
+            .enumerate()
+            .for_each(|(c, o)| f(c, o));
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        for (c, o) in out.chunks_mut(size).enumerate() {
+            f(c, o);
+        }
+    }
+}
+
 /// Call `f(i, &mut a[i], &mut b[i])` for every `i`.
 #[inline]
 pub fn for_each2<A: Send, B: Send, F: Fn(usize, &mut A, &mut B) + Sync + Send>(
@@ -80,52 +122,5 @@ pub fn max_of<F: Fn(usize) -> f64 + Sync + Send>(n: usize, f: F) -> f64 {
     #[cfg(not(feature = "parallel"))]
     {
         (0..n).map(f).fold(0.0, f64::max)
-    }
-}
-
-/// Fill variable-length segments in parallel: particle `i` owns
-/// `a[start[i]..start[i + 1]]` and the same range of `b`, and
-/// `f(i, seg_a, seg_b)` fills them. `start` is non-decreasing, starts at 0
-/// and ends at `a.len() == b.len()`. Each segment depends only on its own
-/// `i`, so the result is the same for any number of threads; the split is
-/// recursive (no allocation).
-pub fn fill_segments<A: Send, B: Send, F: Fn(usize, &mut [A], &mut [B]) + Sync + Send>(
-    start: &[u32],
-    a: &mut [A],
-    b: &mut [B],
-    f: F,
-) {
-    fn rec<A: Send, B: Send, F: Fn(usize, &mut [A], &mut [B]) + Sync + Send>(
-        lo: usize,
-        hi: usize,
-        start: &[u32],
-        a: &mut [A],
-        b: &mut [B],
-        f: &F,
-    ) {
-        #[cfg(feature = "parallel")]
-        {
-            if hi - lo > 256 {
-                let mid = lo + (hi - lo) / 2;
-                let cut = (start[mid] - start[lo]) as usize;
-                let (al, ar) = a.split_at_mut(cut);
-                let (bl, br) = b.split_at_mut(cut);
-                rayon::join(
-                    || rec(lo, mid, start, al, bl, f),
-                    || rec(mid, hi, start, ar, br, f),
-                );
-                return;
-            }
-        }
-        let base = start[lo] as usize;
-        for i in lo..hi {
-            let (s, e) = (start[i] as usize - base, start[i + 1] as usize - base);
-            f(i, &mut a[s..e], &mut b[s..e]);
-        }
-    }
-    let n = start.len().saturating_sub(1);
-    assert!(n == 0 || (start[0] == 0 && start[n] as usize == a.len() && a.len() == b.len()));
-    if n > 0 {
-        rec(0, n, start, a, b, &f);
     }
 }

@@ -15,6 +15,7 @@
 #![allow(unsafe_code)]
 
 use crate::neighbors::{LIST_CAP, NeighborList};
+use crate::pairs::{BlockPairs, Grad32};
 use crate::{Real, Vec2};
 
 /// Arrays at least this long take the portable paths: the vectorised ones
@@ -300,53 +301,61 @@ pub fn momentum_lanes_portable(
     (ax, ay)
 }
 
-/// `Σ_k (v_i − v_{j_k})·g_k` over the pairs `(js, gs)` of a particle, in
-/// [`LANES`] partial sums added by [`lane_sum`]: the density rate of a
-/// pair cache (DFSPH). Panics (portable path) if an index is out of `v`;
-/// the AVX-512 path leaves such a pair out.
-#[inline]
-pub fn pair_rate(js: &[u32], gs: &[Vec2], vi: Vec2, v: &[Vec2]) -> Real {
-    assert_eq!(js.len(), gs.len());
+/// `out[l] = Σ_k (v_i − v_{j_k})·g_k` over the pairs `(js, gs)` of each
+/// particle `l` of a block of pair lists (its pairs at
+/// `start[l]..start[l + 1]`, its velocity `vi[l]`), in [`LANES`] partial
+/// sums added by [`lane_sum`]: the density rate of a pair cache (DFSPH).
+/// Panics if a segment is out of `js` or `gs`, and (portable path) if an
+/// index is out of `v`; the AVX-512 path leaves such a pair out.
+pub fn block_rate(b: BlockPairs<'_>, vi: &[Vec2], v: &[Vec2], out: &mut [Real]) {
+    assert!(b.start.len() == out.len() + 1 && vi.len() == out.len() && b.j.len() == b.g.len());
     #[cfg(target_arch = "x86_64")]
     {
         if avx512() && v.len() < GATHER_LIMIT {
-            // SAFETY: AVX-512F is present; the function reads js and gs
-            // within their (equal) lengths and v only at indices below
-            // v.len() (masked gathers).
-            return unsafe { x86::pair_rate_avx512(js, gs, vi, v) };
+            // SAFETY: AVX-512F is present; the function slices js and gs
+            // with bounds checks and reads v only at indices below v.len()
+            // (masked gathers).
+            unsafe { x86::block_rate_avx512(b, vi, v, out) };
+            return;
         }
     }
-    let mut acc = [0.0; LANES];
-    for (k, (&j, g)) in js.iter().zip(gs).enumerate() {
-        let vj = v[j as usize];
-        acc[k % LANES] += (vi.x - vj.x) * g.x + (vi.y - vj.y) * g.y;
+    for (l, o) in out.iter_mut().enumerate() {
+        let (s, e) = (b.start[l] as usize, b.start[l + 1] as usize);
+        let mut acc = [0.0; LANES];
+        for (k, (&j, g)) in b.j[s..e].iter().zip(&b.g[s..e]).enumerate() {
+            let (vj, g) = (v[j as usize], g.get());
+            acc[k % LANES] += (vi[l].x - vj.x) * g.x + (vi[l].y - vj.y) * g.y;
+        }
+        pad_lanes(&mut acc, e - s);
+        *o = lane_sum(acc);
     }
-    pad_lanes(&mut acc, js.len());
-    lane_sum(acc)
 }
 
-/// `Σ_k g_k (k_i + kr_{j_k})` over the pairs of a particle, in lanes as
-/// [`pair_rate`]: the pressure acceleration of a pair cache (DFSPH, `kr`
-/// = κ/ρ).
-#[inline]
-pub fn pair_apply(js: &[u32], gs: &[Vec2], ki: Real, kr: &[Real]) -> Vec2 {
-    assert_eq!(js.len(), gs.len());
+/// `out[l] = Σ_k g_k (ki[l] + kr_{j_k})` over the pairs of each particle
+/// of a block, in lanes as [`block_rate`]: the pressure acceleration of a
+/// pair cache (DFSPH, `kr` = κ/ρ). Panics as [`block_rate`].
+pub fn block_apply(b: BlockPairs<'_>, ki: &[Real], kr: &[Real], out: &mut [Vec2]) {
+    assert!(b.start.len() == out.len() + 1 && ki.len() == out.len() && b.j.len() == b.g.len());
     #[cfg(target_arch = "x86_64")]
     {
         if avx512() && kr.len() < GATHER_LIMIT {
-            // SAFETY: as in pair_rate.
-            return unsafe { x86::pair_apply_avx512(js, gs, ki, kr) };
+            // SAFETY: as in block_rate.
+            unsafe { x86::block_apply_avx512(b, ki, kr, out) };
+            return;
         }
     }
-    let (mut ax, mut ay) = ([0.0; LANES], [0.0; LANES]);
-    for (k, (&j, g)) in js.iter().zip(gs).enumerate() {
-        let s = ki + kr[j as usize];
-        ax[k % LANES] += g.x * s;
-        ay[k % LANES] += g.y * s;
+    for (l, o) in out.iter_mut().enumerate() {
+        let (s, e) = (b.start[l] as usize, b.start[l + 1] as usize);
+        let (mut ax, mut ay) = ([0.0; LANES], [0.0; LANES]);
+        for (k, (&j, g)) in b.j[s..e].iter().zip(&b.g[s..e]).enumerate() {
+            let (sum, g) = (ki[l] + kr[j as usize], g.get());
+            ax[k % LANES] += g.x * sum;
+            ay[k % LANES] += g.y * sum;
+        }
+        pad_lanes(&mut ax, e - s);
+        pad_lanes(&mut ay, e - s);
+        *o = Vec2::new(lane_sum(ax), lane_sum(ay));
     }
-    pad_lanes(&mut ax, js.len());
-    pad_lanes(&mut ay, js.len());
-    Vec2::new(lane_sum(ax), lane_sum(ay))
 }
 
 /// Define a function twice, from one body: compiled for AVX-512 (called
@@ -594,36 +603,83 @@ mod x86 {
     #[inline]
     unsafe fn pair_lanes(
         js: &[u32],
-        gs: &[Vec2],
+        gs: &[Grad32],
         k0: usize,
         bound: usize,
     ) -> (__m256i, __mmask8, __m512d, __m512d) {
         let cnt = (js.len() - k0).min(8);
         let in_range = ((1u32 << cnt) - 1) as u16;
         let lanes = ((1u32 << (2 * cnt)) - 1) as u16;
-        let base = gs.as_ptr() as *const f64;
+        let base = gs.as_ptr() as *const f32;
         // SAFETY: masked loads read only the `cnt` entries from k0, inside
-        // js and gs.
-        let (idx, lo, hi) = unsafe {
+        // js and gs (Grad32 is two f32, repr(C)).
+        let (idx, g) = unsafe {
             (
                 _mm512_maskz_loadu_epi32(in_range, js.as_ptr().add(k0) as *const i32),
-                _mm512_maskz_loadu_pd(lanes as u8, base.add(2 * k0)),
-                _mm512_maskz_loadu_pd((lanes >> 8) as u8, base.add(2 * k0 + 8)),
+                _mm512_maskz_loadu_ps(lanes, base.add(2 * k0)),
             )
         };
         let ok = _mm512_mask_cmplt_epu32_mask(in_range, idx, _mm512_set1_epi32(bound as i32));
-        let gx = _mm512_permutex2var_pd(lo, _mm512_set_epi64(14, 12, 10, 8, 6, 4, 2, 0), hi);
-        let gy = _mm512_permutex2var_pd(lo, _mm512_set_epi64(15, 13, 11, 9, 7, 5, 3, 1), hi);
+        // x0 y0 x1 y1 … -> x0 … x7 | y0 … y7, then widened (exactly)
+        let split = _mm512_permutexvar_ps(
+            _mm512_set_epi32(15, 13, 11, 9, 7, 5, 3, 1, 14, 12, 10, 8, 6, 4, 2, 0),
+            g,
+        );
+        let gx = _mm512_cvtps_pd(_mm512_castps512_ps256(split));
+        let gy = _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(
+            _mm512_castps_pd(split),
+        )));
         (_mm512_castsi512_si256(idx), ok as u8, gx, gy)
     }
 
-    /// [`pair_rate`] with AVX-512F.
+    /// [`block_rate`](super::block_rate) with AVX-512F, one call for the
+    /// whole block (the per-particle loop inlined).
+    ///
+    /// # Safety
+    /// AVX-512F; `b.start.len() == out.len() + 1 == vi.len() + 1`,
+    /// `b.j.len() == b.g.len()`; the gathered array is shorter than
+    /// `GATHER_LIMIT`.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn block_rate_avx512(
+        b: BlockPairs<'_>,
+        vi: &[Vec2],
+        v: &[Vec2],
+        out: &mut [Real],
+    ) {
+        for (l, o) in out.iter_mut().enumerate() {
+            let (s, e) = (b.start[l] as usize, b.start[l + 1] as usize);
+            // SAFETY: AVX-512F (this function's contract); the segments
+            // are bounds-checked slices of equal lengths.
+            *o = unsafe { pair_rate_avx512(&b.j[s..e], &b.g[s..e], vi[l], v) };
+        }
+    }
+
+    /// [`block_apply`](super::block_apply) with AVX-512F.
+    ///
+    /// # Safety
+    /// As [`block_rate_avx512`].
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn block_apply_avx512(
+        b: BlockPairs<'_>,
+        ki: &[Real],
+        kr: &[Real],
+        out: &mut [Vec2],
+    ) {
+        for (l, o) in out.iter_mut().enumerate() {
+            let (s, e) = (b.start[l] as usize, b.start[l + 1] as usize);
+            // SAFETY: as in block_rate_avx512.
+            *o = unsafe { pair_apply_avx512(&b.j[s..e], &b.g[s..e], ki[l], kr) };
+        }
+    }
+
+    /// One particle's sum of [`block_rate`](super::block_rate) with AVX-512F.
     ///
     /// # Safety
     /// AVX-512F; `js.len() == gs.len()`; the gathered array is shorter than
     /// `GATHER_LIMIT` (signed 32-bit gather offsets).
     #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn pair_rate_avx512(js: &[u32], gs: &[Vec2], vi: Vec2, v: &[Vec2]) -> Real {
+    #[inline]
+    unsafe fn pair_rate_avx512(js: &[u32], gs: &[Grad32], vi: Vec2, v: &[Vec2]) -> Real {
         let (vix, viy) = (_mm512_set1_pd(vi.x), _mm512_set1_pd(vi.y));
         let vp = v.as_ptr() as *const f64;
         let mut acc = _mm512_setzero_pd();
@@ -651,13 +707,14 @@ mod x86 {
         lane_sum(out)
     }
 
-    /// [`pair_apply`] with AVX-512F.
+    /// One particle's sum of [`block_apply`](super::block_apply) with AVX-512F.
     ///
     /// # Safety
     /// AVX-512F; `js.len() == gs.len()`; the gathered array is shorter than
     /// `GATHER_LIMIT` (signed 32-bit gather offsets).
     #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn pair_apply_avx512(js: &[u32], gs: &[Vec2], ki: Real, kr: &[Real]) -> Vec2 {
+    #[inline]
+    unsafe fn pair_apply_avx512(js: &[u32], gs: &[Grad32], ki: Real, kr: &[Real]) -> Vec2 {
         let kiv = _mm512_set1_pd(ki);
         let (mut ax, mut ay) = (_mm512_setzero_pd(), _mm512_setzero_pd());
         let mut k0 = 0;
@@ -804,26 +861,39 @@ mod tests {
     }
 
     proptest! {
-        /// The dispatched pair-cache sums equal the portable ones bit for bit.
+        /// The dispatched pair-cache block sums equal the portable ones bit
+        /// for bit, for segments of any length (empty and partial groups
+        /// of 8 included).
         #[test]
         fn pair_cache_sums_match_portable(
-            n in 0usize..60,
+            segs in proptest::collection::vec(0usize..20, 1..7),
             len in 1usize..200,
             seed in any::<u64>(),
         ) {
+            let n: usize = segs.iter().sum();
             let (nb, a, v) = block(n, len, seed);
-            let js = &nb.j[..n];
-            let gs: Vec<Vec2> = (0..n).map(|k| Vec2::new(nb.dx[k], nb.dy[k])).collect();
-            let vi = Vec2::new(0.1, -0.4);
-            let x = pair_rate(js, &gs, vi, &v);
-            set_enabled(false);
-            let y = pair_rate(js, &gs, vi, &v);
-            let (p, q) = (pair_apply(js, &gs, 3.0, &a[1]), {
+            let mut start = vec![0u32];
+            for &k in &segs {
+                start.push(start.last().unwrap() + k as u32);
+            }
+            let gs: Vec<Grad32> = (0..n).map(|k| Grad32::new(Vec2::new(nb.dx[k], nb.dy[k]))).collect();
+            let b = BlockPairs { start: &start, j: &nb.j[..n], g: &gs };
+            let m = segs.len();
+            let vi: Vec<Vec2> = (0..m).map(|l| Vec2::new(0.1 * l as Real, -0.4)).collect();
+            let ki: Vec<Real> = (0..m).map(|l| 3.0 + l as Real).collect();
+            let run = |on: bool| {
+                set_enabled(on);
+                let (mut r, mut p) = (vec![0.0; m], vec![Vec2::ZERO; m]);
+                block_rate(b, &vi, &v, &mut r);
+                block_apply(b, &ki, &a[1], &mut p);
                 set_enabled(true);
-                pair_apply(js, &gs, 3.0, &a[1])
-            });
-            prop_assert_eq!(x.to_bits(), y.to_bits());
-            prop_assert_eq!((p.x.to_bits(), p.y.to_bits()), (q.x.to_bits(), q.y.to_bits()));
+                (r, p)
+            };
+            let ((x, p), (y, q)) = (run(true), run(false));
+            for l in 0..m {
+                prop_assert_eq!(x[l].to_bits(), y[l].to_bits());
+                prop_assert_eq!((p[l].x.to_bits(), p[l].y.to_bits()), (q[l].x.to_bits(), q[l].y.to_bits()));
+            }
         }
     }
 

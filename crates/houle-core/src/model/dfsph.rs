@@ -98,7 +98,7 @@
 use super::{BodyForce, Model, ModelKind};
 use crate::domain::Side;
 use crate::kernel::{Kernel, KernelKind};
-use crate::pairs::{PairCache, PairWeights};
+use crate::pairs::{BLOCK, PairCache, PairWeights};
 use crate::params::{ParamDecl, ParamSet};
 use crate::particles::PermuteScratch;
 use crate::world::{Lap, State};
@@ -264,7 +264,9 @@ pub struct Dfsph {
     kappa: Vec<Real>,
     /// Total divergence-free stiffness of the last solve (m²/s²).
     kappa_v: Vec<Real>,
-    /// Stiffness increment of the current iteration.
+    /// Stiffness increment of the current iteration over the density,
+    /// `Δκ_i/ρ_i` (what the apply pass reads; a scratch array after the
+    /// solves).
     dk: Vec<Real>,
     /// Density rate or density error of the current iteration.
     src: Vec<Real>,
@@ -485,9 +487,9 @@ impl Dfsph {
         } = s;
         let (fx, fm) = (&fluid.x, &fluid.m);
         // the pairs at these positions, for α here and every iteration
-        let grad = |x_ij: Vec2, r: Real| c.grad(x_ij, r);
         let wt = PairWeights {
-            grad,
+            grad: |x_ij: Vec2, r: Real| c.grad(x_ij, r),
+            w: |r: Real| c.w(r),
             fluid: fm,
             wall: &b.m,
         };
@@ -496,25 +498,22 @@ impl Dfsph {
         let pairs = &self.pairs;
         self.alpha.resize(fluid.len(), 0.0);
         par::for_each2(&mut fluid.rho, &mut self.alpha, |i, rho, alpha| {
-            let xi = fx[i];
-            // the sum over the cached pairs (the neighbours found while
-            // building them), with the same minimum image
+            // the sum over the cached pairs and their kernel values
+            let (pf, pw) = (pairs.fluid(i), pairs.wall(i));
             let mut rhoi = fm[i] * c.w(0.0);
-            for &j in pairs.fluid(i).0 {
-                let j = j as usize;
-                rhoi += fm[j] * c.w(grid.delta(xi, fx[j]).length());
+            for (j, w) in pf.kernel() {
+                rhoi += fm[j] * w;
             }
-            for &w in pairs.wall(i).0 {
-                let w = w as usize;
-                rhoi += b.m[w] * c.w(bgrid.delta(xi, b.x[w]).length());
+            for (w, wv) in pw.kernel() {
+                rhoi += b.m[w] * wv;
             }
             let (mut sum_grad, mut sum_sq) = (Vec2::ZERO, 0.0);
-            for g in pairs.fluid(i).1 {
-                sum_grad += *g;
+            for (_, g) in pf.grads() {
+                sum_grad += g;
                 sum_sq += g.length_squared();
             }
-            for g in pairs.wall(i).1 {
-                sum_grad += *g * 2.0;
+            for (_, g) in pw.grads() {
+                sum_grad += g * 2.0;
             }
             let denom = sum_grad.length_squared() + sum_sq;
             *rho = rhoi;
@@ -559,14 +558,10 @@ impl Dfsph {
                     a += v_ij * (c.nu * (rhoi + rhoj) / (rhoi * rhoj) * xg / (r2 + c.eta2_nu));
                 }
             };
-            let (js, gs) = pairs.fluid(i);
-            for (&j, &g) in js.iter().zip(gs) {
-                let j = j as usize;
+            for (j, g) in pairs.fluid(i).grads() {
                 pair(grid.delta(xi, fx[j]), g, vi - fv[j], frho[j], true);
             }
-            let (ws, gs) = pairs.wall(i);
-            for (&w, &g) in ws.iter().zip(gs) {
-                let w = w as usize;
+            for (w, g) in pairs.wall(i).grads() {
                 pair(bgrid.delta(xi, b.x[w]), g, vi - b.vw[w], rhoi, c.no_slip);
             }
             a
@@ -590,10 +585,9 @@ impl Dfsph {
         let pairs = &self.pairs;
         par::for_each2(&mut self.wall_sw, &mut self.wall_c, |w, sw, off| {
             let (mut sum_w, mut sum_x) = (0.0, Vec2::ZERO);
-            let (fs, ws) = pairs.wall_side(w);
-            for (&j, &w_bf) in fs.iter().zip(ws) {
+            for (j, w_bf) in pairs.wall_side(w).kernel() {
                 sum_w += w_bf;
-                sum_x += (b.x[w] - f.x[j as usize]) * w_bf;
+                sum_x += (b.x[w] - f.x[j]) * w_bf;
             }
             *sw = sum_w;
             *off = match g {
@@ -614,9 +608,8 @@ impl Dfsph {
                 return b.vw[w];
             }
             let mut sv = Vec2::ZERO;
-            let (fs, ws) = pairs.wall_side(w);
-            for (&j, &w_bf) in fs.iter().zip(ws) {
-                sv += f.v[j as usize] * w_bf;
+            for (j, w_bf) in pairs.wall_side(w).kernel() {
+                sv += f.v[j] * w_bf;
             }
             b.vw[w] * 2.0 - sv / sw[w]
         });
@@ -630,9 +623,8 @@ impl Dfsph {
         par::for_each2(&mut self.wall_k, &mut self.wall_dk, |w, kb, dkb| {
             let new = if sw[w] > 0.0 {
                 let mut sk = 0.0;
-                let (fs, ws) = pairs.wall_side(w);
-                for (&j, &w_bf) in fs.iter().zip(ws) {
-                    sk += k[j as usize] * w_bf;
+                for (j, w_bf) in pairs.wall_side(w).kernel() {
+                    sk += k[j] * w_bf;
                 }
                 (sk / sw[w] + off[w]).max(0.0)
             } else {
@@ -646,50 +638,56 @@ impl Dfsph {
     /// Density rate of every particle into `src`, the walls moving with
     /// their ghost velocity:
     /// `Dρ_i/Dt = Σ_j m_j (v_i − v_j)·∇W_ij + Σ_b ψ_b (v_i − v_g,b)·∇W_ib`.
-    fn rate_pass(s: &State, pairs: &PairCache, vg: &[Vec2], src: &mut [Real]) {
+    /// Each value goes through `finish(i, Dρ_i/Dt)` on its way out.
+    fn rate_pass(
+        s: &State,
+        pairs: &PairCache,
+        vg: &[Vec2],
+        src: &mut [Real],
+        finish: impl Fn(usize, Real) -> Real + Sync + Send,
+    ) {
         let f = &s.fluid;
-        par::fill(src, |i| {
-            let vi = f.v[i];
-            // lane partial sums in a fixed order (vectorised where the
-            // CPU allows)
-            let (js, gs) = pairs.fluid(i);
-            let mut d = simd::pair_rate(js, gs, vi, &f.v);
-            let (ws, gs) = pairs.wall(i);
-            for (&w, g) in ws.iter().zip(gs) {
-                d += (vi - vg[w as usize]).dot(*g);
+        // a block of particles at a time: the fluid pairs in lane partial
+        // sums in a fixed order (vectorised where the CPU allows), then
+        // the walls
+        par::for_each_chunk(src, BLOCK, |blk, out| {
+            let lo = blk * BLOCK;
+            let vi = &f.v[lo..lo + out.len()];
+            simd::block_rate(pairs.fluid_block(blk), vi, &f.v, out);
+            for (l, d) in out.iter_mut().enumerate() {
+                for (w, g) in pairs.wall(lo + l).grads() {
+                    *d += (vi[l] - vg[w]).dot(g);
+                }
+                *d = finish(lo + l, *d);
             }
-            d
         });
     }
 
-    /// Velocity change of a stiffness field `k` (fluid) and `kb` (walls):
+    /// Velocity change of a stiffness field given as `kr` = κ/ρ (fluid)
+    /// and `kb` (walls):
     /// `v_i −= dt·(Σ_j m_j (k_i/ρ_i + k_j/ρ_j) ∇W_ij + Σ_b ψ_b (k_i/ρ_i + k_b/ρ0) ∇W_ib)`.
-    #[allow(clippy::too_many_arguments)]
     fn apply_pass(
         c: &Coeffs,
         s: &mut State,
         pairs: &PairCache,
-        k: &[Real],
+        kr: &[Real],
         kb: &[Real],
         dt: Real,
-        k_rho: &mut Vec<Real>,
     ) {
         let fluid = &mut s.fluid;
-        let frho = &fluid.rho;
-        // κ/ρ once per particle, not once per pair
-        k_rho.resize(k.len(), 0.0);
-        par::fill(k_rho, |i| k[i] / frho[i]);
-        let kr = &*k_rho;
-        par::for_each(&mut fluid.v, |i, v| {
-            let ki = kr[i];
-            // lane partial sums as in the rate pass
-            let (js, gs) = pairs.fluid(i);
-            let mut acc = simd::pair_apply(js, gs, ki, kr);
-            let (ws, gs) = pairs.wall(i);
-            for (&w, g) in ws.iter().zip(gs) {
-                acc += *g * (ki + kb[w as usize] / c.rho0);
+        par::for_each_chunk(&mut fluid.v, BLOCK, |blk, v| {
+            // lane partial sums as in the rate pass, a block at a time
+            let lo = blk * BLOCK;
+            let ki = &kr[lo..lo + v.len()];
+            let mut acc = [Vec2::ZERO; BLOCK];
+            let acc = &mut acc[..v.len()];
+            simd::block_apply(pairs.fluid_block(blk), ki, kr, acc);
+            for (l, (v, a)) in v.iter_mut().zip(acc.iter_mut()).enumerate() {
+                for (w, g) in pairs.wall(lo + l).grads() {
+                    *a += g * (ki[l] + kb[w] / c.rho0);
+                }
+                *v -= *a * dt;
             }
-            *v -= acc * dt;
         });
     }
 
@@ -701,16 +699,16 @@ impl Dfsph {
     /// zero for a particle with fewer than `min_neighbors` neighbours).
     fn sources(&mut self, c: &Coeffs, s: &State, dt: Real, share: Real, which: Solver) {
         self.wall_velocity(s);
-        Self::rate_pass(s, &self.pairs, &self.wall_vg, &mut self.src);
-        let rho = &s.fluid.rho;
-        let pairs = &self.pairs;
+        let (rho, pairs, vg) = (&s.fluid.rho, &self.pairs, &self.wall_vg);
         match which {
-            Solver::Density => par::for_each(&mut self.src, |i, e| {
-                *e = (rho[i] - c.rho0) * share + dt * *e;
+            Solver::Density => Self::rate_pass(s, pairs, vg, &mut self.src, |i, e| {
+                (rho[i] - c.rho0) * share + dt * e
             }),
-            Solver::Divergence => par::for_each(&mut self.src, |i, e| {
+            Solver::Divergence => Self::rate_pass(s, pairs, vg, &mut self.src, |i, e| {
                 if pairs.neighbours(i) < c.min_neighbors as usize {
-                    *e = 0.0;
+                    0.0
+                } else {
+                    e
                 }
             }),
         }
@@ -763,7 +761,10 @@ impl Dfsph {
         }
         self.wall_stiffness(&warm);
         if warm.iter().chain(&self.wall_dk).any(|&k| k != 0.0) {
-            Self::apply_pass(&c, s, &self.pairs, &warm, &self.wall_dk, dt, &mut self.tmp);
+            let rho = &s.fluid.rho;
+            self.tmp.resize(n, 0.0);
+            par::fill(&mut self.tmp, |i| warm[i] / rho[i]);
+            Self::apply_pass(&c, s, &self.pairs, &self.tmp, &self.wall_dk, dt);
         }
         let mut iter = 0;
         loop {
@@ -778,22 +779,15 @@ impl Dfsph {
             if (iter >= min_iter && err <= eta) || iter >= max_iter {
                 break;
             }
-            let (alpha, src) = (&self.alpha, &self.src);
+            // the update, and its change over ρ for the apply pass
+            let (alpha, src, rho) = (&self.alpha, &self.src, &s.fluid.rho);
             par::for_each2(&mut warm, &mut self.dk, |i, k, d| {
                 let new = (*k + OMEGA * alpha[i] * src[i] * inv).max(0.0);
-                *d = new - *k;
+                *d = (new - *k) / rho[i];
                 *k = new;
             });
             self.wall_stiffness(&warm);
-            Self::apply_pass(
-                &c,
-                s,
-                &self.pairs,
-                &self.dk,
-                &self.wall_dk,
-                dt,
-                &mut self.tmp,
-            );
+            Self::apply_pass(&c, s, &self.pairs, &self.dk, &self.wall_dk, dt);
             iter += 1;
         }
         match which {
@@ -813,27 +807,20 @@ impl Dfsph {
     fn smooth_pressure(&mut self, s: &mut State) {
         let c = self.coeffs(s);
         let State {
-            fluid,
-            boundary: b,
-            grid,
-            bgrid,
-            ..
+            fluid, boundary: b, ..
         } = s;
-        let (fx, frho, fm) = (&fluid.x, &fluid.rho, &fluid.m);
+        let (frho, fm) = (&fluid.rho, &fluid.m);
         let (raw, pairs) = (&self.dk, &self.pairs);
         par::fill(&mut fluid.p, |i| {
-            let xi = fx[i];
             let v = fm[i] / frho[i] * c.w(0.0);
             let (mut num, mut den) = (v * raw[i], v);
-            for &j in pairs.fluid(i).0 {
-                let j = j as usize;
-                let v = fm[j] / frho[j] * c.w(grid.delta(xi, fx[j]).length());
+            for (j, w) in pairs.fluid(i).kernel() {
+                let v = fm[j] / frho[j] * w;
                 num += v * raw[j];
                 den += v;
             }
-            for &w in pairs.wall(i).0 {
-                let w = w as usize;
-                let v = b.m[w] / c.rho0 * c.w(bgrid.delta(xi, b.x[w]).length());
+            for (w, wv) in pairs.wall(i).kernel() {
+                let v = b.m[w] / c.rho0 * wv;
                 num += v * b.p[w];
                 den += v;
             }
@@ -1147,7 +1134,9 @@ mod tests {
         let key = positions_key(&w.state);
         w.step(1.0).unwrap();
         // the densities of the step's positions (after its drift) are
-        // summation densities there, to round-off
+        // summation densities there, to the rounding of the cached kernel
+        // values (f32: each term within 2⁻²⁴ ≈ 6·10⁻⁸ of its own value, so
+        // the sum within 1e-7 of ρ; stale pairs are off by percents)
         let st = &w.state;
         let c = model.coeffs(st);
         for i in 0..st.fluid.len() {
@@ -1160,7 +1149,7 @@ mod tests {
                 rho += st.boundary.m[b] * c.w((xi - *xb).length());
             }
             assert!(
-                (st.fluid.rho[i] - rho).abs() <= 1e-9 * rho,
+                (st.fluid.rho[i] - rho).abs() <= 1e-7 * rho,
                 "{i}: {} vs {rho}",
                 st.fluid.rho[i]
             );
