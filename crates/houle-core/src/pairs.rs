@@ -112,6 +112,15 @@ struct Block {
     w: Vec<f32>,
 }
 
+/// Make the capacity of the empty `v` at least `want` and at most 1.5
+/// times it.
+fn fit<T>(v: &mut Vec<T>, want: usize) {
+    if v.capacity() > want + want / 2 {
+        v.shrink_to(want);
+    }
+    v.reserve_exact(want);
+}
+
 /// Neighbour lists of a set of points among another, in blocks.
 #[derive(Clone, Debug, Default)]
 struct Lists {
@@ -133,22 +142,39 @@ impl Lists {
         self.blocks.resize_with(n.div_ceil(BLOCK), Block::default);
         par::for_each_coarse(&mut self.blocks, |b, blk| {
             let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+            // room for the last build's pairs and a margin, so that the
+            // lists grow rarely and hold little spare capacity (a first
+            // build grows them by doubling; the next one trims that)
+            let last = blk.j.len();
+            let want = last + last / 8 + 64;
             blk.start.clear();
             blk.j.clear();
             blk.g.clear();
             blk.w.clear();
+            fit(&mut blk.j, want);
+            fit(&mut blk.w, want);
+            if grad.is_some() {
+                fit(&mut blk.g, want);
+            }
             blk.start.push(0);
             NeighborList::with(|nb| {
                 for &xi in &x[lo..hi] {
                     grid.fold_neighbor_lists(xi, pts, nb, (), |(), nb| {
-                        let js = nb.js();
+                        let len = nb.len();
+                        // the distances first (a loop the compiler
+                        // vectorises), then whole-block extends (one
+                        // capacity check each)
+                        for e in 0..len {
+                            nb.f[e] = nb.r2[e].sqrt();
+                        }
+                        let (js, r) = (nb.js(), &nb.f[..len]);
                         blk.j.extend_from_slice(js);
-                        for (e, &j) in js.iter().enumerate() {
-                            let r = nb.r2[e].sqrt();
-                            if let Some(grad) = grad {
-                                blk.g.push(Grad32::new(grad(j as usize, nb.x_ij(e), r)));
-                            }
-                            blk.w.push(w(r) as f32);
+                        blk.w.extend(r.iter().map(|&r| w(r) as f32));
+                        if let Some(grad) = grad {
+                            blk.g.extend(
+                                (0..len)
+                                    .map(|e| Grad32::new(grad(js[e] as usize, nb.x_ij(e), r[e]))),
+                            );
                         }
                     });
                     blk.start.push(blk.j.len() as u32);
