@@ -83,6 +83,13 @@ struct Args {
     /// Skip houle (salva2d only).
     #[arg(long)]
     no_houle: bool,
+    /// Run every configuration R times, in interleaved rounds (each code
+    /// once per round), and report the fastest wall time of each: on a
+    /// shared machine the fastest run is the least disturbed, and
+    /// interleaving lets both codes see the same load. The simulations
+    /// are deterministic, so the runs differ in wall time only.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=20))]
+    repeat: u32,
     /// Print JSON instead of the table.
     #[arg(long)]
     json: bool,
@@ -150,6 +157,8 @@ struct Run {
     /// non-finite at the end.
     escaped: usize,
     note: String,
+    /// Wall times of every repetition (s); `wall_s` is the least.
+    walls: Vec<f64>,
 }
 
 impl Run {
@@ -236,6 +245,7 @@ fn run_houle(
             front,
             escaped: escaped(f.x.iter().map(|p| (p.x, p.y)), dx),
             note: format!("{} wall clamps", w.state.wall_clamps),
+            walls: Vec::new(),
         })
     })
 }
@@ -364,6 +374,7 @@ fn run_salva(args: &Args, dx: f64, threads: usize) -> Result<Run, String> {
                 args.salva_dt_max,
                 args.salva_density_error.unwrap_or(0.05)
             ),
+            walls: Vec::new(),
         })
     })
 }
@@ -401,33 +412,60 @@ fn main() -> ExitCode {
         .collect();
     let dx = spacing_for(args.n);
     let load_start = load_average();
-    let mut runs = Vec::new();
-    let fail = |e: String| {
-        eprintln!("error: {e}");
+    // one slot per configuration, filled by the first successful run and
+    // kept at the fastest wall time of the rounds
+    let mut slots: Vec<Option<Run>> = Vec::new();
+    let keep = |k: usize, res: Result<Run, String>, slots: &mut Vec<Option<Run>>| {
+        if slots.len() <= k {
+            slots.resize_with(k + 1, || None);
+        }
+        match (res, &mut slots[k]) {
+            (Ok(r), slot @ None) => {
+                let mut r = r;
+                r.walls = vec![r.wall_s];
+                *slot = Some(r);
+            }
+            (Ok(r), Some(best)) => {
+                best.walls.push(r.wall_s);
+                best.wall_s = best.wall_s.min(r.wall_s);
+            }
+            (Err(e), _) => eprintln!("error: {e}"),
+        }
     };
-    if !args.no_houle {
-        for &m in &models {
-            for &t in &args.threads {
-                match run_houle(m, dx, args.t_end, t, &args.houle_set) {
-                    Ok(r) => runs.push(r),
-                    Err(e) => fail(e),
+    let salva_threads: Vec<usize> = if cfg!(feature = "salva-parallel") {
+        args.threads.clone()
+    } else {
+        vec![1]
+    };
+    for _ in 0..args.repeat {
+        let mut k = 0;
+        if !args.no_houle {
+            for &m in &models {
+                for &t in &args.threads {
+                    keep(
+                        k,
+                        run_houle(m, dx, args.t_end, t, &args.houle_set),
+                        &mut slots,
+                    );
+                    k += 1;
                 }
             }
         }
-    }
-    if !args.no_salva {
-        let salva_threads: Vec<usize> = if cfg!(feature = "salva-parallel") {
-            args.threads.clone()
-        } else {
-            vec![1]
-        };
-        for t in salva_threads {
-            match run_salva(&args, dx, t) {
-                Ok(r) => runs.push(r),
-                Err(e) => fail(e),
+        if !args.no_salva {
+            for &t in &salva_threads {
+                keep(k, run_salva(&args, dx, t), &mut slots);
+                k += 1;
             }
         }
     }
+    let runs: Vec<Run> = slots.into_iter().flatten().collect();
+    // wall time of salva2d's fastest run over each houle run's
+    let salva_best = runs
+        .iter()
+        .filter(|r| r.code.starts_with("salva2d"))
+        .map(|r| r.wall_s)
+        .reduce(f64::min);
+    let ratio = |r: &Run| salva_best.map(|s| s / r.wall_s);
     let load_end = load_average();
     let mm = points(refdata::MM1952_A225);
     let t_scale = (2.0 * G / A).sqrt();
@@ -447,6 +485,8 @@ fn main() -> ExitCode {
                 "dt_min_s": r.dt_min,
                 "dt_max_s": r.dt_max,
                 "wall_s": r.wall_s,
+                "wall_s_runs": r.walls,
+                "salva_wall_over_this": ratio(r),
                 "particle_steps_per_s": r.rate(),
                 "front_end_m": r.front.last().map(|p| p.1 * A),
                 "z_at_t3": interpolate(&r.front, 3.0),
@@ -467,6 +507,7 @@ fn main() -> ExitCode {
             "martin_moyce_1952": {"z_at_t3": z_mm_3, "z_at_t_end": z_mm_end, "t_end_scaled": t_end_scaled},
             "load_average_start": load_start,
             "load_average_end": load_end,
+            "repeat": args.repeat,
             "runs": rows,
         });
         println!(
@@ -522,7 +563,20 @@ fn main() -> ExitCode {
             );
         }
         for r in &runs {
-            println!("  {} ({} thr): {}", r.code, r.threads, r.note);
+            let walls: Vec<String> = r.walls.iter().map(|w| format!("{w:.2}")).collect();
+            println!(
+                "  {} ({} thr): {}; wall times {} s{}",
+                r.code,
+                r.threads,
+                r.note,
+                walls.join(", "),
+                match ratio(r) {
+                    Some(q) if !r.code.starts_with("salva2d") => {
+                        format!("; salva2d's fastest wall time is {q:.2} times this")
+                    }
+                    _ => String::new(),
+                }
+            );
         }
     }
     if runs.is_empty() {
