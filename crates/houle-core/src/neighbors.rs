@@ -38,6 +38,9 @@ pub struct Grid {
     /// `order` is the identity (set by [`Grid::mark_sorted`], cleared by
     /// [`Grid::rebuild`]): cell `c` holds points `cell_start[c]..cell_start[c + 1]`.
     sorted: bool,
+    /// Scratch of `rebuild`: the next free slot of every cell (kept, so
+    /// that a rebuild allocates nothing once the grid has its size).
+    cursor: Vec<u32>,
 }
 
 impl Grid {
@@ -76,6 +79,7 @@ impl Grid {
             cell_of: Vec::new(),
             order: Vec::new(),
             sorted: false,
+            cursor: Vec::new(),
         }
     }
 
@@ -132,9 +136,10 @@ impl Grid {
         // Scatter using a running cursor per cell: reuse the counts by
         // walking forward from each cell's start.
         self.sorted = false;
-        let mut cursor: Vec<u32> = self.cell_start[..ncell].to_vec();
+        self.cursor.clear();
+        self.cursor.extend_from_slice(&self.cell_start[..ncell]);
         for (i, &c) in self.cell_of.iter().enumerate() {
-            let k = &mut cursor[c as usize];
+            let k = &mut self.cursor[c as usize];
             self.order[*k as usize] = i as u32;
             *k += 1;
         }
