@@ -82,6 +82,20 @@ pub fn for_each_chunk<T: Send, F: Fn(usize, &mut [T]) + Sync + Send>(
     }
 }
 
+/// Run `a` and `b`, in parallel where the feature allows.
+#[inline]
+pub fn join<A: FnOnce() + Send, B: FnOnce() + Send>(a: A, b: B) {
+    #[cfg(feature = "parallel")]
+    {
+        rayon::join(a, b);
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        a();
+        b();
+    }
+}
+
 /// Call `f(i, &mut a[i], &mut b[i])` for every `i`.
 #[inline]
 pub fn for_each2<A: Send, B: Send, F: Fn(usize, &mut A, &mut B) + Sync + Send>(

@@ -69,15 +69,33 @@ impl Fluid {
             tmp.extend(order.iter().map(|&k| v[k as usize]));
             std::mem::swap(v, tmp);
         }
-        apply(&mut self.x, order, &mut scratch.v2);
-        apply(&mut self.v, order, &mut scratch.v2);
-        apply(&mut self.a, order, &mut scratch.v2);
-        apply(&mut self.x0, order, &mut scratch.v2);
-        apply(&mut self.rho, order, &mut scratch.r);
-        apply(&mut self.drho, order, &mut scratch.r);
-        apply(&mut self.p, order, &mut scratch.r);
-        apply(&mut self.m, order, &mut scratch.r);
-        apply(&mut self.id, order, &mut scratch.u);
+        // two parts, one per thread, each with its own scratch (no more
+        // scratch than a serial reorder: 16 + 8 + 4 bytes a particle)
+        let Fluid {
+            x,
+            v,
+            a,
+            x0,
+            rho,
+            drho,
+            p,
+            m,
+            id,
+            ..
+        } = self;
+        let PermuteScratch { v2, r, u } = scratch;
+        let first = || {
+            for arr in [x, v, a, x0] {
+                apply(arr, order, v2);
+            }
+        };
+        let second = || {
+            for arr in [rho, drho, p, m] {
+                apply(arr, order, r);
+            }
+            apply(id, order, u);
+        };
+        crate::par::join(first, second);
     }
 
     /// Release the spare capacity of every array (vectors grown by `push`
