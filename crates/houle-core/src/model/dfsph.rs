@@ -945,9 +945,8 @@ impl Model for Dfsph {
         let dt = Self::split_dt(dt_free, dt_max);
         {
             let f = &mut s.fluid;
-            for i in 0..f.len() {
-                f.v[i] += f.a[i] * dt;
-            }
+            let a = &f.a;
+            par::for_each(&mut f.v, |i, v| *v += a[i] * dt);
         }
         let it_rho = self.solve(s, dt, dt_free, t, Solver::Density);
         let rho0 = s.material.rho0;
@@ -958,9 +957,8 @@ impl Model for Dfsph {
         lap.lap(&mut s.timers.forces);
         {
             let f = &mut s.fluid;
-            for i in 0..f.len() {
-                f.x[i] += f.v[i] * dt;
-            }
+            let v = &f.v;
+            par::for_each(&mut f.x, |i, x| *x += v[i] * dt);
         }
         // Safety net at WALL_TOLERANCE·dx past the wall planes.
         s.apply_domain(Some((0.0, 1.0)), -crate::domain::WALL_TOLERANCE * s.dx);
@@ -983,10 +981,9 @@ impl Model for Dfsph {
                 }
             }
             let f = &mut s.fluid;
-            for i in 0..f.len() {
-                self.dk[i] = f.rho[i] * (self.kappa[i] + self.kappa_v[i]);
-                f.drho[i] = self.src[i];
-            }
+            let (rho, kappa, kappa_v) = (&f.rho, &self.kappa, &self.kappa_v);
+            par::for_each(&mut self.dk, |i, d| *d = rho[i] * (kappa[i] + kappa_v[i]));
+            f.drho.copy_from_slice(&self.src);
             self.smooth_pressure(s);
         }
         self.iterations = (it_rho, it_div);
