@@ -15,13 +15,14 @@
 //! The lists live in blocks of [`BLOCK`] consecutive particles, each block
 //! filled by one task: one grid sweep (no count sweep before it), any
 //! number of threads giving the same lists, and the blocks' storage reused
-//! from one build to the next (no allocation once the lists have grown to
-//! their size).
+//! from one build to the next (with 1/8 to spare: no allocation while the
+//! lists keep about their size).
 //!
 //! Values are stored in single precision ([`Grad32`], `f32`), computed in
 //! double and widened back on reading (exactly): 16 bytes per pair (a
 //! `u32` index, two `f32` gradient components and an `f32` kernel value),
-//! about 450 bytes per particle at h = 1.5·dx (28 neighbours). The pressure
+//! about 450 bytes per particle at h = 1.5·dx (28 neighbours), 500 with
+//! the spare capacity. The pressure
 //! iterations stream these lists; their rounding (a relative 6·10⁻⁸) is far
 //! below the solvers' tolerances (10⁻³ of ρ0).
 
