@@ -103,6 +103,18 @@ pub struct BlockPairs<'a> {
     pub g: &'a [Grad32],
 }
 
+impl<'a> BlockPairs<'a> {
+    /// The pairs of each particle of the block in turn: `(indices,
+    /// gradients)`. Panics if a segment is out of `j` or `g`.
+    #[inline]
+    pub fn segments(self) -> impl Iterator<Item = (&'a [u32], &'a [Grad32])> {
+        self.start.windows(2).map(move |w| {
+            let (s, e) = (w[0] as usize, w[1] as usize);
+            (&self.j[s..e], &self.g[s..e])
+        })
+    }
+}
+
 /// The lists of [`BLOCK`] consecutive points.
 #[derive(Clone, Debug, Default)]
 struct Block {

@@ -319,14 +319,13 @@ pub fn block_rate(b: BlockPairs<'_>, vi: &[Vec2], v: &[Vec2], out: &mut [Real]) 
             return;
         }
     }
-    for (l, o) in out.iter_mut().enumerate() {
-        let (s, e) = (b.start[l] as usize, b.start[l + 1] as usize);
+    for ((js, gs), (o, &vi)) in b.segments().zip(out.iter_mut().zip(vi)) {
         let mut acc = [0.0; LANES];
-        for (k, (&j, g)) in b.j[s..e].iter().zip(&b.g[s..e]).enumerate() {
+        for (k, (&j, g)) in js.iter().zip(gs).enumerate() {
             let (vj, g) = (v[j as usize], g.get());
-            acc[k % LANES] += (vi[l].x - vj.x) * g.x + (vi[l].y - vj.y) * g.y;
+            acc[k % LANES] += (vi.x - vj.x) * g.x + (vi.y - vj.y) * g.y;
         }
-        pad_lanes(&mut acc, e - s);
+        pad_lanes(&mut acc, js.len());
         *o = lane_sum(acc);
     }
 }
@@ -344,16 +343,15 @@ pub fn block_apply(b: BlockPairs<'_>, ki: &[Real], kr: &[Real], out: &mut [Vec2]
             return;
         }
     }
-    for (l, o) in out.iter_mut().enumerate() {
-        let (s, e) = (b.start[l] as usize, b.start[l + 1] as usize);
+    for ((js, gs), (o, &ki)) in b.segments().zip(out.iter_mut().zip(ki)) {
         let (mut ax, mut ay) = ([0.0; LANES], [0.0; LANES]);
-        for (k, (&j, g)) in b.j[s..e].iter().zip(&b.g[s..e]).enumerate() {
-            let (sum, g) = (ki[l] + kr[j as usize], g.get());
+        for (k, (&j, g)) in js.iter().zip(gs).enumerate() {
+            let (sum, g) = (ki + kr[j as usize], g.get());
             ax[k % LANES] += g.x * sum;
             ay[k % LANES] += g.y * sum;
         }
-        pad_lanes(&mut ax, e - s);
-        pad_lanes(&mut ay, e - s);
+        pad_lanes(&mut ax, js.len());
+        pad_lanes(&mut ay, js.len());
         *o = Vec2::new(lane_sum(ax), lane_sum(ay));
     }
 }
@@ -646,11 +644,10 @@ mod x86 {
         v: &[Vec2],
         out: &mut [Real],
     ) {
-        for (l, o) in out.iter_mut().enumerate() {
-            let (s, e) = (b.start[l] as usize, b.start[l + 1] as usize);
+        for ((js, gs), (o, &vi)) in b.segments().zip(out.iter_mut().zip(vi)) {
             // SAFETY: AVX-512F (this function's contract); the segments
             // are bounds-checked slices of equal lengths.
-            *o = unsafe { pair_rate_avx512(&b.j[s..e], &b.g[s..e], vi[l], v) };
+            *o = unsafe { pair_rate_avx512(js, gs, vi, v) };
         }
     }
 
@@ -665,10 +662,9 @@ mod x86 {
         kr: &[Real],
         out: &mut [Vec2],
     ) {
-        for (l, o) in out.iter_mut().enumerate() {
-            let (s, e) = (b.start[l] as usize, b.start[l + 1] as usize);
+        for ((js, gs), (o, &ki)) in b.segments().zip(out.iter_mut().zip(ki)) {
             // SAFETY: as in block_rate_avx512.
-            *o = unsafe { pair_apply_avx512(&b.j[s..e], &b.g[s..e], ki[l], kr) };
+            *o = unsafe { pair_apply_avx512(js, gs, ki, kr) };
         }
     }
 
