@@ -380,7 +380,13 @@ impl State {
 impl State {
     /// Health check: the first fluid density outside `range = Some((lo,
     /// hi))` (kg/m³), from [`Model::density_range`]; `None` checks nothing.
-    pub fn check_density(&self, range: Option<(Real, Real)>) -> Result<(), StepError> {
+    /// The message ends with `hint` ([`Model::instability_hint`]) where
+    /// given, else with the generic causes.
+    pub fn check_density(
+        &self,
+        range: Option<(Real, Real)>,
+        hint: Option<String>,
+    ) -> Result<(), StepError> {
         let Some((lo, hi)) = range else {
             return Ok(());
         };
@@ -393,8 +399,13 @@ impl State {
                 particle: f.id[i],
                 field: "density",
                 value: format!(
-                    "{} kg/m³, outside [{lo}, {hi}] (rho0 = {}: the run is unstable, or c0 = {} m/s is too small for the flow)",
-                    f.rho[i], self.material.rho0, self.material.c0
+                    "{} kg/m³, outside [{lo}, {hi}] (rho0 = {}: {})",
+                    f.rho[i],
+                    self.material.rho0,
+                    hint.unwrap_or_else(|| format!(
+                        "the run is unstable, or c0 = {} m/s is too small for the flow",
+                        self.material.c0
+                    ))
                 ),
             }),
         }
@@ -440,10 +451,13 @@ impl World {
         self.state.steps += 1;
         let mut lap = Lap::start();
         let range = self.model.density_range(&self.state);
-        let r = self
-            .state
-            .check()
-            .and_then(|()| self.state.check_density(range));
+        let r = self.state.check().and_then(|()| {
+            // (the hint only once a check has failed: it may cost a pass)
+            self.state.check_density(range, None).or_else(|_| {
+                let hint = self.model.instability_hint(&self.state);
+                self.state.check_density(range, hint)
+            })
+        });
         lap.lap(&mut self.state.timers.integrate);
         r.map(|_| dt)
     }

@@ -57,6 +57,36 @@ fn summation_density_is_not_checked_against_rho0() {
     }
 }
 
+/// A `dfsph` column whose pressure solve cannot keep up (one iteration a
+/// step, 20 000 particles from rest: it is left more compressed every
+/// step, and a particle passes 1.2·ρ0 at step 16) stops with a message
+/// that names the solver's iteration limit and what to change, not the
+/// speed of sound, which this model does not use.
+#[test]
+fn dfsph_names_its_iteration_limit_when_it_fails() {
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/dam-break-dfsph.toml"
+    );
+    let set = ["domain.dx=0.01", "model.max_iterations=1"].map(String::from);
+    let mut b = load(scene, &set).unwrap();
+    let e = loop {
+        match b.world.step(Real::INFINITY) {
+            Ok(_) => assert!(b.world.state.time < 1.0, "the column held for 1 s"),
+            Err(e) => break e,
+        }
+    };
+    assert_eq!(e.field, "density", "{e}");
+    for part in [
+        "iteration limit",
+        "model.max_iterations = 1",
+        "model.dt_max",
+    ] {
+        assert!(e.value.contains(part), "{part}: {e}");
+    }
+    assert!(!e.value.contains("c0"), "{e}");
+}
+
 /// `wcsph` keeps its next adaptive time step between steps; it is given
 /// out and taken back exactly, and bad values are refused.
 #[test]

@@ -288,6 +288,13 @@ pub struct Dfsph {
     permute: PermuteScratch,
     /// Iterations of the two solvers in the last step.
     iterations: (u32, u32),
+    /// One bit per step, the last step lowest: set where the
+    /// constant-density solve stopped at `max_iterations` above its
+    /// tolerance (for [`Model::instability_hint`]).
+    limit_hits: u32,
+    /// Mean density error the last constant-density solve stopped at
+    /// (fraction of ρ0).
+    last_error: Real,
     /// The neighbour pairs at the current positions with `m_j ∇W_ij`,
     /// `ψ_b ∇W_ib` and, for the walls, `W_bf`: every iteration of both
     /// solvers reads them instead of searching the grid.
@@ -334,6 +341,8 @@ impl Dfsph {
             tmp: Vec::new(),
             permute: PermuteScratch::default(),
             iterations: (0, 0),
+            limit_hits: 0,
+            last_error: 0.0,
             pairs: PairCache::default(),
             pairs_key: 0,
         }
@@ -717,12 +726,20 @@ impl Dfsph {
     /// One pressure solve on the current velocities (Bender & Koschier
     /// 2017, Algorithms 2 and 3) as a projected, relaxed Jacobi iteration
     /// on the total stiffness (κ ≥ 0: no tension); returns the iterations
-    /// taken.
-    fn solve(&mut self, s: &mut State, dt: Real, dt_free: Real, t: Real, which: Solver) -> u32 {
+    /// taken, whether the last residual met the tolerance, and that
+    /// residual.
+    fn solve(
+        &mut self,
+        s: &mut State,
+        dt: Real,
+        dt_free: Real,
+        t: Real,
+        which: Solver,
+    ) -> (u32, bool, Real) {
         let c = self.coeffs(s);
         let n = s.fluid.len();
         if n == 0 {
-            return 0;
+            return (0, true, 0.0);
         }
         let (eta, min_iter, inv, scale, g) = match which {
             Solver::Density => (
@@ -767,7 +784,7 @@ impl Dfsph {
             Self::apply_pass(&c, s, &self.pairs, &self.tmp, &self.wall_dk, dt);
         }
         let mut iter = 0;
-        loop {
+        let (converged, err) = loop {
             self.sources(&c, s, dt, share, which);
             // Mean complementarity residual, summed in index order
             // (deterministic): |r| where κ > 0, compression r⁺ where κ = 0.
@@ -777,7 +794,7 @@ impl Dfsph {
             }
             let err = sum / n as Real * scale / c.rho0;
             if (iter >= min_iter && err <= eta) || iter >= max_iter {
-                break;
+                break (err <= eta, err);
             }
             // the update, and its change over ρ for the apply pass
             let (alpha, src, rho) = (&self.alpha, &self.src, &s.fluid.rho);
@@ -789,12 +806,12 @@ impl Dfsph {
             self.wall_stiffness(&warm);
             Self::apply_pass(&c, s, &self.pairs, &self.dk, &self.wall_dk, dt);
             iter += 1;
-        }
+        };
         match which {
             Solver::Density => self.kappa = warm,
             Solver::Divergence => self.kappa_v = warm,
         }
-        iter
+        (iter, converged, err)
     }
 
     /// The pressure field `p` from the raw `ρ(κ + κ^v)` (in `dk`):
@@ -948,7 +965,9 @@ impl Model for Dfsph {
             let a = &f.a;
             par::for_each(&mut f.v, |i, v| *v += a[i] * dt);
         }
-        let it_rho = self.solve(s, dt, dt_free, t, Solver::Density);
+        let (it_rho, converged, err) = self.solve(s, dt, dt_free, t, Solver::Density);
+        self.limit_hits = (self.limit_hits << 1) | u32::from(!converged);
+        self.last_error = err;
         let rho0 = s.material.rho0;
         for (p, k) in s.boundary.p.iter_mut().zip(&self.wall_k) {
             *p = rho0 * k;
@@ -968,7 +987,7 @@ impl Model for Dfsph {
         lap.lap(&mut s.timers.neighbors);
         self.density_alpha(s);
         lap.lap(&mut s.timers.density);
-        let it_div = self.solve(s, dt, dt_free, t + dt, Solver::Divergence);
+        let (it_div, _, _) = self.solve(s, dt, dt_free, t + dt, Solver::Divergence);
         {
             // pressure p = ρ(κ + κ^v); walls ρ0(κ_b + κ_b^v); the density
             // rate left by the divergence-free solver (its last residual)
@@ -1040,6 +1059,31 @@ impl Model for Dfsph {
     /// accepts, reached only when the solver has failed.
     fn density_range(&self, s: &State) -> Option<(Real, Real)> {
         Some((0.0, 1.2 * s.material.rho0))
+    }
+    /// The constant-density solve stopping at its iteration limit (the
+    /// usual way this model fails): a fine column from rest, whose pressure
+    /// the Jacobi iterations carry down a few rows per iteration, is left
+    /// compressed a little more every step. Shorter steps (each hands the
+    /// solve less to remove) or more iterations let it run: the dam break
+    /// from rest at 40 000 particles failed at step 13 with `dt_max` =
+    /// 5 ms and 100 iterations, and ran with 2.5 ms or 400 iterations.
+    fn instability_hint(&self, s: &State) -> Option<String> {
+        let hits = self.limit_hits.count_ones();
+        if hits == 0 {
+            return None;
+        }
+        Some(format!(
+            "the constant-density pressure solve stopped at its iteration limit \
+             (model.max_iterations = {}) in {hits} of the last {} steps, the last at a \
+             mean density error of {:.3} % against model.max_density_error = {} %, so \
+             each step left the fluid more compressed; a fine resolution needs shorter \
+             steps or more iterations: lower model.dt_max (the step the fluid at rest \
+             takes) or model.cfl, raise model.max_iterations, or coarsen domain.dx",
+            self.params.real("max_iterations").round(),
+            s.steps.min(u64::from(u32::BITS)),
+            100.0 * self.last_error,
+            self.params.real("max_density_error"),
+        ))
     }
     /// Force of the fluid on a body: minus the force its wall particles
     /// exert on the fluid, pressure (`ψ_b p_i/ρ_i² ∇W_ib`, mirrored) and

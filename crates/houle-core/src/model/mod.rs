@@ -167,6 +167,13 @@ pub trait Model: Send {
     fn density_range(&self, _s: &State) -> Option<(Real, Real)> {
         None
     }
+    /// What most likely drove the densities out of [`Model::density_range`]
+    /// and what to change, for the health check's message; `None`: the
+    /// generic text (an unstable run, or a speed of sound too small for the
+    /// flow).
+    fn instability_hint(&self, _s: &State) -> Option<String> {
+        None
+    }
 }
 
 /// Reflective walls of the seed: a particle of radius `radius` that crosses a
