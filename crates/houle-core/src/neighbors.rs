@@ -330,6 +330,88 @@ impl Grid {
         acc
     }
 }
+impl Grid {
+    /// Whether [`Grid::fold_forward_lists`] and [`Grid::row_start`] apply:
+    /// the points were permuted into cell order ([`Grid::mark_sorted`]) and
+    /// x is not periodic.
+    pub fn forward_ready(&self) -> bool {
+        self.sorted && self.period_x.is_none()
+    }
+
+    /// Number of cell rows.
+    pub fn rows(&self) -> usize {
+        self.ny
+    }
+
+    /// First point of cell row `row` (`row = rows()` gives the point
+    /// count): in cell order, row `row` holds points
+    /// `row_start(row)..row_start(row + 1)`.
+    pub fn row_start(&self, row: usize) -> usize {
+        self.cell_start[row * self.nx] as usize
+    }
+
+    /// Cell row of sorted point `i` (at the position `x` it was sorted at).
+    #[inline]
+    pub fn row_of(&self, x: Vec2) -> usize {
+        self.cell_coords(x).1
+    }
+
+    /// Fold `f(acc, list)` over the *forward* neighbours of sorted point
+    /// `i` (at `points[i]`): those `j` with `0 < r² < radius²` later in
+    /// cell order in its own cell, in the next cell of its row, and in the
+    /// three cells of the row above, in blocks of at most [`LIST_CAP`]
+    /// (in that order). Over all `i`, every unordered pair of neighbours
+    /// comes once: a pair in one row from its left (or, in one cell, its
+    /// lower) point, a pair across two rows from its lower one. Every `j`
+    /// lies in the row of `i` or the one above.
+    ///
+    /// Panics unless [`Grid::forward_ready`].
+    #[inline]
+    pub fn fold_forward_lists<A>(
+        &self,
+        i: usize,
+        points: &[Vec2],
+        list: &mut NeighborList,
+        init: A,
+        mut f: impl FnMut(A, &mut NeighborList) -> A,
+    ) -> A {
+        assert!(self.forward_ready());
+        let r2max = self.radius * self.radius;
+        let xi = points[i];
+        let (cx, cy) = self.cell_coords(xi);
+        let right = (cx + 1).min(self.nx - 1);
+        let own = (i + 1, self.cell_start[cy * self.nx + right + 1] as usize);
+        let up = if cy + 1 < self.ny {
+            let base = (cy + 1) * self.nx;
+            (
+                self.cell_start[base + cx.saturating_sub(1)] as usize,
+                self.cell_start[base + right + 1] as usize,
+            )
+        } else {
+            (0, 0)
+        };
+        let mut acc = init;
+        list.len = 0;
+        list.bound = points.len();
+        for (s, e) in [own, up] {
+            let mut k = s;
+            while k < e {
+                let take = (e - k).min(LIST_CAP - list.len);
+                list.len = crate::simd::compact(xi, points, k, k + take, r2max, list);
+                k += take;
+                if list.len == LIST_CAP {
+                    acc = f(acc, list);
+                    list.len = 0;
+                }
+            }
+        }
+        if list.len > 0 {
+            acc = f(acc, list);
+        }
+        acc
+    }
+}
+
 /// Capacity of a [`NeighborList`]: neighbours handed over per block.
 pub const LIST_CAP: usize = 128;
 
@@ -538,6 +620,49 @@ mod tests {
                 });
                 prop_assert_eq!(a, b);
             }
+        }
+    }
+
+    proptest! {
+        /// Over all sorted points, the forward lists hold every unordered
+        /// pair of neighbours exactly once, with x_ij and r² as the full
+        /// search has them, and every j in the row of i or the one above.
+        #[test]
+        fn forward_lists_hold_each_pair_once(
+            pts in prop::collection::vec((-0.5f64..2.5, -0.5f64..1.5), 1..250),
+            radius in 0.05f64..0.6,
+        ) {
+            let pts: Vec<Vec2> = pts.into_iter().map(|(a, b)| Vec2::new(a, b)).collect();
+            let mut grid = Grid::new(Vec2::ZERO, Vec2::new(2.0, 1.0), radius, None);
+            grid.rebuild(&pts);
+            let sorted: Vec<Vec2> = grid.order().iter().map(|&k| pts[k as usize]).collect();
+            grid.mark_sorted();
+            prop_assert!(grid.forward_ready());
+            let mut pairs = Vec::new();
+            let mut list = NeighborList::default();
+            for i in 0..sorted.len() {
+                let row = grid.row_of(sorted[i]);
+                prop_assert!(grid.row_start(row) <= i && i < grid.row_start(row + 1));
+                grid.fold_forward_lists(i, &sorted, &mut list, (), |(), nb| {
+                    for k in 0..nb.len() {
+                        let j = nb.js()[k] as usize;
+                        pairs.push((i.min(j), i.max(j)));
+                        assert!(j >= grid.row_start(row) && j < grid.row_start((row + 2).min(grid.rows())));
+                        assert_eq!(nb.x_ij(k), sorted[i] - sorted[j]);
+                    }
+                });
+            }
+            pairs.sort_unstable();
+            let mut want = Vec::new();
+            for i in 0..sorted.len() {
+                for j in i + 1..sorted.len() {
+                    let r2 = (sorted[i] - sorted[j]).length_squared();
+                    if r2 > 0.0 && r2 < radius * radius {
+                        want.push((i, j));
+                    }
+                }
+            }
+            prop_assert_eq!(pairs, want);
         }
     }
 

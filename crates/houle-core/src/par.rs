@@ -96,6 +96,59 @@ pub fn join<A: FnOnce() + Send, B: FnOnce() + Send>(a: A, b: B) {
     }
 }
 
+/// Call `f(r, rows)` for every row `r < rows` of `out`, where row `r`
+/// holds `out[start(r)..start(r + 1)]` (`start` non-decreasing, `start(0)
+/// = 0`, `start(rows) = out.len()`), handing each call its own row and the
+/// next one (`out[start(r)..start(min(r + 2, rows))]`, indexed from
+/// `start(r)`). The even rows run first, then the odd ones; the rows of
+/// one phase write disjoint elements and run in parallel. Each element is
+/// written by its own row's call and then by the row below's, or the
+/// other way round, in an order fixed by the rows alone: deterministic
+/// for any number of threads.
+pub fn rows_two_phase<T, S, F>(out: &mut [T], rows: usize, start: S, f: F)
+where
+    T: Send,
+    S: Fn(usize) -> usize + Sync,
+    F: Fn(usize, &mut [T]) + Sync,
+{
+    assert!(start(0) == 0 && start(rows) == out.len());
+    for p in 0..2.min(rows) {
+        let q = (rows - p).div_ceil(2);
+        let s0 = start(p);
+        phase(&mut out[s0..], p, 0, q, rows, &start, &f);
+    }
+}
+
+/// The rows `p + 2q` for `q` in `q0..q1` of [`rows_two_phase`]; `out`
+/// starts at row `p + 2·q0`.
+fn phase<T, S, F>(out: &mut [T], p: usize, q0: usize, q1: usize, rows: usize, start: &S, f: &F)
+where
+    T: Send,
+    S: Fn(usize) -> usize + Sync,
+    F: Fn(usize, &mut [T]) + Sync,
+{
+    // split while both halves have work worth a task
+    if q1 - q0 >= 2 && out.len() >= 1024 {
+        let mid = (q0 + q1) / 2;
+        let cut = start(p + 2 * mid) - start(p + 2 * q0);
+        let (a, b) = out.split_at_mut(cut);
+        join(
+            || phase(a, p, q0, mid, rows, start, f),
+            || phase(b, p, mid, q1, rows, start, f),
+        );
+        return;
+    }
+    let mut rest = out;
+    for q in q0..q1 {
+        let r = p + 2 * q;
+        let (s, e) = (start(r), start((r + 2).min(rows)));
+        // (the next row of this phase starts where this call's end)
+        let (mine, tail) = std::mem::take(&mut rest).split_at_mut(e - s);
+        f(r, mine);
+        rest = tail;
+    }
+}
+
 /// Call `f(i, &mut a[i], &mut b[i])` for every `i`.
 #[inline]
 pub fn for_each2<A: Send, B: Send, F: Fn(usize, &mut A, &mut B) + Sync + Send>(
@@ -136,5 +189,50 @@ pub fn max_of<F: Fn(usize) -> f64 + Sync + Send>(n: usize, f: F) -> f64 {
     #[cfg(not(feature = "parallel"))]
     {
         (0..n).map(f).fold(0.0, f64::max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every row's call sees its own row and the next, the even rows
+    /// before the odd ones; over both phases each element is handed to
+    /// its own row and the row below, in a fixed order.
+    #[test]
+    fn rows_two_phase_hands_each_row_and_the_next() {
+        let sizes = [3usize, 0, 700, 5, 900, 1, 0, 640, 2];
+        let mut starts = vec![0];
+        for s in sizes {
+            starts.push(starts.last().unwrap() + s);
+        }
+        let n = *starts.last().unwrap();
+        let rows = sizes.len();
+        // each element records the rows that wrote it, in order
+        let mut out: Vec<Vec<usize>> = vec![Vec::new(); n];
+        rows_two_phase(
+            &mut out,
+            rows,
+            |r| starts[r],
+            |r, slice| {
+                let end = starts[(r + 2).min(rows)];
+                assert_eq!(slice.len(), end - starts[r]);
+                for e in slice.iter_mut() {
+                    e.push(r);
+                }
+            },
+        );
+        for r in 0..rows {
+            for e in &out[starts[r]..starts[r + 1]] {
+                let want: Vec<usize> = if r == 0 {
+                    vec![0]
+                } else if r % 2 == 0 {
+                    vec![r, r - 1]
+                } else {
+                    vec![r - 1, r]
+                };
+                assert_eq!(e, &want, "row {r}");
+            }
+        }
     }
 }

@@ -301,6 +301,154 @@ pub fn momentum_lanes_portable(
     (ax, ay)
 }
 
+/// What the pair-once loops know of particle `i` besides the rest of
+/// [`MomentumI`] / [`ContinuityI`]: its mass, and 1/ρ_i for the
+/// continuity loop.
+#[derive(Clone, Copy, Debug)]
+pub struct PairI {
+    /// m_i (kg/m).
+    pub mi: Real,
+    /// 1/ρ_i (m³/kg).
+    pub inv_i: Real,
+}
+
+/// Check that every neighbour `j` of a forward block lies in
+/// `base..base + len` (the rows a pair-once call may write).
+#[inline(always)]
+fn check_window(nb: &NeighborList, base: usize, len: usize) {
+    for &j in nb.js() {
+        let j = j as usize;
+        assert!(
+            j >= base && j < base + len,
+            "neighbour {j} outside {base}..{}",
+            base + len
+        );
+    }
+}
+
+/// The fluid–fluid momentum terms of a block of *forward* neighbours
+/// ([`crate::neighbors::Grid::fold_forward_lists`]), each pair once:
+/// with `T_ij = L v_ij − S x_ij` (`S = ((p_i + p_j)/(ρ_i ρ_j) − Π_ij) f`,
+/// `L = ν (1/ρ_i + 1/ρ_j) r² f/(r² + η²)`, `f` = ∂W/∂r / r in `nb.f`),
+/// returns the lane sums of `m_j T_ij` (the acceleration of `i`) and
+/// subtracts `m_i T_ij` from `out[j − base]` (Newton's third law: the
+/// same term, mirrored, for `j`). Panics if a neighbour is outside
+/// `base..base + out.len()`.
+#[inline]
+pub fn momentum_pairs(
+    nb: &NeighborList,
+    fl: FluidView<'_>,
+    c: &MomentumI,
+    pi: &PairI,
+    out: &mut [Vec2],
+    base: usize,
+) -> ([Real; LANES], [Real; LANES]) {
+    fl.check(nb, true, false);
+    check_window(nb, base, out.len());
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx512() && nb.bound < GATHER_LIMIT && out.len() < GATHER_LIMIT {
+            // SAFETY: AVX-512F is present; the indices were checked above.
+            return unsafe { x86::momentum_pairs_avx512(nb, fl, c, pi, out, base) };
+        }
+    }
+    momentum_pairs_portable(nb, fl, c, pi, out, base)
+}
+
+/// The portable path of [`momentum_pairs`], operation for operation the
+/// same as the AVX-512 one (each `j` gets one update per call, so the
+/// order of the updates does not matter).
+#[inline(always)]
+pub fn momentum_pairs_portable(
+    nb: &NeighborList,
+    fl: FluidView<'_>,
+    c: &MomentumI,
+    pi: &PairI,
+    out: &mut [Vec2],
+    base: usize,
+) -> ([Real; LANES], [Real; LANES]) {
+    let n = nb.len;
+    let (mut ax, mut ay) = ([0.0; LANES], [0.0; LANES]);
+    for k in 0..n {
+        let j = nb.j[k] as usize;
+        let (fw, dx, dy, r2) = (nb.f[k], nb.dx[k], nb.dy[k], nb.r2[k]);
+        let (mj, inv_j, rhoj, vj) = (fl.m[j], fl.inv_rho[j], fl.rho[j], fl.v[j]);
+        let (vx, vy) = (c.vi.x - vj.x, c.vi.y - vj.y);
+        let vr = vx * dx + vy * dy;
+        // Π_ij = −α c0 μ_ij/ρ̄_ij for approaching pairs (min(vr, 0))
+        let pi_ij = c.alpha_c0_h * vr.min(0.0) * 2.0 / ((r2 + c.eta2) * (c.rhoi + rhoj));
+        let sc = ((c.pi + fl.p[j]) * (c.inv_i * inv_j) - pi_ij) * fw;
+        let lam = c.nu * (c.inv_i + inv_j) * (r2 * fw) / (r2 + c.eta2_nu);
+        let (tx, ty) = (lam * vx - sc * dx, lam * vy - sc * dy);
+        ax[k % LANES] += mj * tx;
+        ay[k % LANES] += mj * ty;
+        let o = &mut out[j - base];
+        o.x -= pi.mi * tx;
+        o.y -= pi.mi * ty;
+    }
+    pad_lanes(&mut ax, n);
+    pad_lanes(&mut ay, n);
+    (ax, ay)
+}
+
+/// The fluid–fluid density rate of a block of forward neighbours, each
+/// pair once: with `A = f v_ij·x_ij` and `B = 2δhc0 ψ_ij f` (ψ_ij the
+/// corrected `ρ_i − ρ_j` of [`continuity_lanes`], antisymmetric), returns
+/// the lane sums of `m_j (A + B/ρ_j)` and adds `m_i (A − B/ρ_i)` to
+/// `out[j − base]`. Panics as [`momentum_pairs`].
+#[inline]
+pub fn continuity_pairs(
+    nb: &NeighborList,
+    fl: FluidView<'_>,
+    c: &ContinuityI,
+    pi: &PairI,
+    out: &mut [Real],
+    base: usize,
+) -> [Real; LANES] {
+    fl.check(nb, false, c.renormalised);
+    check_window(nb, base, out.len());
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx512() && nb.bound < GATHER_LIMIT && out.len() < GATHER_LIMIT {
+            // SAFETY: AVX-512F is present; the indices were checked above.
+            return unsafe { x86::continuity_pairs_avx512(nb, fl, c, pi, out, base) };
+        }
+    }
+    continuity_pairs_portable(nb, fl, c, pi, out, base)
+}
+
+/// The portable path of [`continuity_pairs`], operation for operation the
+/// same as the AVX-512 one.
+#[inline(always)]
+pub fn continuity_pairs_portable(
+    nb: &NeighborList,
+    fl: FluidView<'_>,
+    c: &ContinuityI,
+    pi: &PairI,
+    out: &mut [Real],
+    base: usize,
+) -> [Real; LANES] {
+    let n = nb.len;
+    let mut acc = [0.0; LANES];
+    for k in 0..n {
+        let j = nb.j[k] as usize;
+        let (fw, dx, dy) = (nb.f[k], nb.dx[k], nb.dy[k]);
+        let (mj, vj) = (fl.m[j], fl.v[j]);
+        let vr = (c.vi.x - vj.x) * dx + (c.vi.y - vj.y) * dy;
+        let mut rho_ij = (c.rhoi - fl.rho[j]) - (c.gh.x * dx + c.gh.y * dy);
+        if c.renormalised {
+            let g = c.grad_i + fl.grad_rho[j];
+            rho_ij -= 0.5 * (g.x * dx + g.y * dy);
+        }
+        let a = fw * vr;
+        let b = c.delta2 * rho_ij * fw;
+        acc[k % LANES] += mj * (a + b * fl.inv_rho[j]);
+        out[j - base] += pi.mi * (a - b * pi.inv_i);
+    }
+    pad_lanes(&mut acc, n);
+    acc
+}
+
 /// `out[l] = Σ_k (v_i − v_{j_k})·g_k` over the pairs `(js, gs)` of each
 /// particle `l` of a block of pair lists (its pairs at
 /// `start[l]..start[l + 1]`, its velocity `vi[l]`), in [`LANES`] partial
@@ -589,6 +737,164 @@ mod x86 {
             _mm512_storeu_pd(oy.as_mut_ptr(), ay);
         }
         (ox, oy)
+    }
+
+    /// [`momentum_pairs`] with AVX-512F: 8 neighbours per iteration, the
+    /// mirrored terms gathered, updated and scattered back (the 8 indices
+    /// of an iteration are distinct, so the scatter has no conflict).
+    ///
+    /// # Safety
+    /// AVX-512F; every index of the block is below the arrays' lengths and
+    /// in `base..base + out.len()`, all below `GATHER_LIMIT`.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn momentum_pairs_avx512(
+        nb: &NeighborList,
+        fl: FluidView<'_>,
+        c: &MomentumI,
+        pi: &PairI,
+        out: &mut [Vec2],
+        base: usize,
+    ) -> ([Real; LANES], [Real; LANES]) {
+        let set = _mm512_set1_pd;
+        let (vix, viy, rhoi, p_i, inv_i) = (
+            set(c.vi.x),
+            set(c.vi.y),
+            set(c.rhoi),
+            set(c.pi),
+            set(c.inv_i),
+        );
+        let (ach, eta2, nu, eta2_nu) = (set(c.alpha_c0_h), set(c.eta2), set(c.nu), set(c.eta2_nu));
+        let (zero, two, mi) = (_mm512_setzero_pd(), set(2.0), set(pi.mi));
+        let v = fl.v.as_ptr() as *const f64;
+        let o = out.as_mut_ptr() as *mut f64;
+        let shift = _mm256_set1_epi32(base as i32);
+        let (mut ax, mut ay) = (zero, zero);
+        let mut k0 = 0;
+        while k0 < nb.len {
+            // SAFETY: as in momentum_lanes_avx512; the local indices
+            // j − base are below out.len() (the caller's contract), and o
+            // holds 2 f64 per index.
+            unsafe {
+                let (idx, mask) = lanes_at(nb, k0);
+                let idx2 = _mm256_slli_epi32::<1>(idx);
+                let loc2 = _mm256_slli_epi32::<1>(_mm256_sub_epi32(idx, shift));
+                let (fw, dx, dy, r2) = (
+                    load(&nb.f, k0),
+                    load(&nb.dx, k0),
+                    load(&nb.dy, k0),
+                    load(&nb.r2, k0),
+                );
+                let mj = gather(fl.m.as_ptr(), idx, mask);
+                let inv_j = gather(fl.inv_rho.as_ptr(), idx, mask);
+                let rhoj = gather(fl.rho.as_ptr(), idx, mask);
+                let pj = gather(fl.p.as_ptr(), idx, mask);
+                let vx = _mm512_sub_pd(vix, gather(v, idx2, mask));
+                let vy = _mm512_sub_pd(viy, gather(v.add(1), idx2, mask));
+                let vr = _mm512_add_pd(_mm512_mul_pd(vx, dx), _mm512_mul_pd(vy, dy));
+                let pi_ij = _mm512_div_pd(
+                    _mm512_mul_pd(_mm512_mul_pd(ach, _mm512_min_pd(vr, zero)), two),
+                    _mm512_mul_pd(_mm512_add_pd(r2, eta2), _mm512_add_pd(rhoi, rhoj)),
+                );
+                let sc = _mm512_mul_pd(
+                    _mm512_sub_pd(
+                        _mm512_mul_pd(_mm512_add_pd(p_i, pj), _mm512_mul_pd(inv_i, inv_j)),
+                        pi_ij,
+                    ),
+                    fw,
+                );
+                let lam = _mm512_div_pd(
+                    _mm512_mul_pd(
+                        _mm512_mul_pd(nu, _mm512_add_pd(inv_i, inv_j)),
+                        _mm512_mul_pd(r2, fw),
+                    ),
+                    _mm512_add_pd(r2, eta2_nu),
+                );
+                let tx = _mm512_sub_pd(_mm512_mul_pd(lam, vx), _mm512_mul_pd(sc, dx));
+                let ty = _mm512_sub_pd(_mm512_mul_pd(lam, vy), _mm512_mul_pd(sc, dy));
+                ax = _mm512_add_pd(ax, _mm512_maskz_mov_pd(mask, _mm512_mul_pd(mj, tx)));
+                ay = _mm512_add_pd(ay, _mm512_maskz_mov_pd(mask, _mm512_mul_pd(mj, ty)));
+                let ox = gather(o, loc2, mask);
+                let oy = gather(o.add(1), loc2, mask);
+                let nx = _mm512_sub_pd(ox, _mm512_mul_pd(mi, tx));
+                let ny = _mm512_sub_pd(oy, _mm512_mul_pd(mi, ty));
+                _mm512_mask_i32scatter_pd::<8>(o, mask, loc2, nx);
+                _mm512_mask_i32scatter_pd::<8>(o.add(1), mask, loc2, ny);
+            }
+            k0 += 8;
+        }
+        let (mut ox, mut oy) = ([0.0; LANES], [0.0; LANES]);
+        // SAFETY: ox and oy hold 8 f64 each.
+        unsafe {
+            _mm512_storeu_pd(ox.as_mut_ptr(), ax);
+            _mm512_storeu_pd(oy.as_mut_ptr(), ay);
+        }
+        (ox, oy)
+    }
+
+    /// [`continuity_pairs`] with AVX-512F: 8 neighbours per iteration.
+    ///
+    /// # Safety
+    /// As [`momentum_pairs_avx512`].
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn continuity_pairs_avx512(
+        nb: &NeighborList,
+        fl: FluidView<'_>,
+        c: &ContinuityI,
+        pi: &PairI,
+        out: &mut [Real],
+        base: usize,
+    ) -> [Real; LANES] {
+        let set = _mm512_set1_pd;
+        let (vix, viy, rhoi) = (set(c.vi.x), set(c.vi.y), set(c.rhoi));
+        let (ghx, ghy, delta2) = (set(c.gh.x), set(c.gh.y), set(c.delta2));
+        let (gix, giy, half) = (set(c.grad_i.x), set(c.grad_i.y), set(0.5));
+        let (mi, inv_i) = (set(pi.mi), set(pi.inv_i));
+        let v = fl.v.as_ptr() as *const f64;
+        let grad = fl.grad_rho.as_ptr() as *const f64;
+        let o = out.as_mut_ptr();
+        let shift = _mm256_set1_epi32(base as i32);
+        let mut acc = _mm512_setzero_pd();
+        let mut k0 = 0;
+        while k0 < nb.len {
+            // SAFETY: as in momentum_pairs_avx512.
+            unsafe {
+                let (idx, mask) = lanes_at(nb, k0);
+                let idx2 = _mm256_slli_epi32::<1>(idx);
+                let loc = _mm256_sub_epi32(idx, shift);
+                let (fw, dx, dy) = (load(&nb.f, k0), load(&nb.dx, k0), load(&nb.dy, k0));
+                let mj = gather(fl.m.as_ptr(), idx, mask);
+                let vjx = gather(v, idx2, mask);
+                let vjy = gather(v.add(1), idx2, mask);
+                let rhoj = gather(fl.rho.as_ptr(), idx, mask);
+                let inv_j = gather(fl.inv_rho.as_ptr(), idx, mask);
+                let vr = _mm512_add_pd(
+                    _mm512_mul_pd(_mm512_sub_pd(vix, vjx), dx),
+                    _mm512_mul_pd(_mm512_sub_pd(viy, vjy), dy),
+                );
+                let mut rho_ij = _mm512_sub_pd(
+                    _mm512_sub_pd(rhoi, rhoj),
+                    _mm512_add_pd(_mm512_mul_pd(ghx, dx), _mm512_mul_pd(ghy, dy)),
+                );
+                if c.renormalised {
+                    let gx = _mm512_add_pd(gix, gather(grad, idx2, mask));
+                    let gy = _mm512_add_pd(giy, gather(grad.add(1), idx2, mask));
+                    let gr = _mm512_add_pd(_mm512_mul_pd(gx, dx), _mm512_mul_pd(gy, dy));
+                    rho_ij = _mm512_sub_pd(rho_ij, _mm512_mul_pd(half, gr));
+                }
+                let a = _mm512_mul_pd(fw, vr);
+                let b = _mm512_mul_pd(_mm512_mul_pd(delta2, rho_ij), fw);
+                let d = _mm512_mul_pd(mj, _mm512_add_pd(a, _mm512_mul_pd(b, inv_j)));
+                acc = _mm512_add_pd(acc, _mm512_maskz_mov_pd(mask, d));
+                let oj = gather(o, loc, mask);
+                let e = _mm512_mul_pd(mi, _mm512_sub_pd(a, _mm512_mul_pd(b, inv_i)));
+                _mm512_mask_i32scatter_pd::<8>(o, mask, loc, _mm512_add_pd(oj, e));
+            }
+            k0 += 8;
+        }
+        let mut out8 = [0.0; LANES];
+        // SAFETY: out8 holds 8 f64.
+        unsafe { _mm512_storeu_pd(out8.as_mut_ptr(), acc) };
+        out8
     }
 
     /// 8 pairs from `k0` of a cache segment: their indices (lanes below

@@ -187,6 +187,10 @@ pub struct Wcsph {
     /// (scratch, `diffusion = "antuono2010"` only).
     grad_rho: Vec<Vec2>,
     dt_next: Real,
+    /// Evaluate each fluid pair once (Newton's third law) where the grid
+    /// allows ([`Grid::forward_ready`]); off only in the tests that compare
+    /// it with the per-particle sums.
+    pairs_once: bool,
 }
 
 impl Wcsph {
@@ -198,6 +202,7 @@ impl Wcsph {
             inv_rho: Vec::new(),
             grad_rho: Vec::new(),
             dt_next: 0.0,
+            pairs_once: true,
         }
     }
 
@@ -376,9 +381,25 @@ impl Wcsph {
             bgrid,
             domain,
         };
-        par::fill(&mut fluid.drho, |i| {
-            NeighborList::with(|nb| continuity_at(&ctx, nb, i))
-        });
+        if self.pairs_once && grid.forward_ready() {
+            // fluid pairs once each (Newton's third law), rows in two
+            // phases; then the walls per particle
+            let drho = &mut fluid.drho;
+            par::fill(drho, |_| 0.0);
+            par::rows_two_phase(
+                drho,
+                grid.rows(),
+                |r| grid.row_start(r),
+                |r, out| NeighborList::with(|nb| continuity_row(&ctx, nb, r, out)),
+            );
+            par::for_each(drho, |i, d| {
+                *d = NeighborList::with(|nb| continuity_at(&ctx, nb, i, *d, true));
+            });
+        } else {
+            par::fill(&mut fluid.drho, |i| {
+                NeighborList::with(|nb| continuity_at(&ctx, nb, i, 0.0, false))
+            });
+        }
     }
 
     /// Acceleration of every fluid particle at time `t`.
@@ -409,9 +430,23 @@ impl Wcsph {
             bgrid,
             domain,
         };
-        par::fill(&mut fluid.a, |i| {
-            NeighborList::with(|nb| momentum_at(&ctx, nb, i))
-        });
+        if self.pairs_once && grid.forward_ready() {
+            let a = &mut fluid.a;
+            par::fill(a, |_| Vec2::ZERO);
+            par::rows_two_phase(
+                a,
+                grid.rows(),
+                |r| grid.row_start(r),
+                |r, out| NeighborList::with(|nb| momentum_row(&ctx, nb, r, out)),
+            );
+            par::for_each(a, |i, a| {
+                *a = NeighborList::with(|nb| momentum_at(&ctx, nb, i, *a, true));
+            });
+        } else {
+            par::fill(&mut fluid.a, |i| {
+                NeighborList::with(|nb| momentum_at(&ctx, nb, i, Vec2::ZERO, false))
+            });
+        }
     }
 
     /// At the current positions: continuity (and, with `dt`, the density
@@ -481,31 +516,122 @@ struct PassCtx<'a> {
     domain: &'a Domain,
 }
 
-simd::multiversion! {
-    /// dρ_i/dt of fluid particle `i`: continuity with δ-SPH diffusion
-    /// against the fluid, continuity against the walls.
-    fn continuity_at(ctx: &PassCtx<'_>, nb: &mut NeighborList, i: usize) -> Real {
-        let PassCtx {
-            c, hydro, x: fx, v: fv, rho: frho, m: fm, inv_rho, grad_rho, b, ..
-        } = ctx;
-        let hydro = *hydro;
-        let (xi, vi, rhoi) = (fx[i], fv[i], frho[i]);
-        // dρ_i/dt = Σ_j m_j v_ij·∇W_ij
-        //         + δ h c0 Σ_j 2(ρ_i − ρ_j − ρ^H_ij)(x_ij·∇W_ij)/r² m_j/ρ_j
-        let fl = simd::FluidView { v: fv, rho: frho, p: &[], m: fm, inv_rho, grad_rho };
+impl PassCtx<'_> {
+    /// The fluid view and the continuity loop's data of particle `i`.
+    #[inline(always)]
+    fn continuity_i(&self, i: usize) -> (simd::FluidView<'_>, simd::ContinuityI) {
+        let (c, grad_rho) = (&self.c, self.grad_rho);
+        let fl = simd::FluidView {
+            v: self.v,
+            rho: self.rho,
+            p: &[],
+            m: self.m,
+            inv_rho: self.inv_rho,
+            grad_rho,
+        };
         let ci = simd::ContinuityI {
-            vi,
-            rhoi,
-            gh: hydro.unwrap_or(Vec2::ZERO),
+            vi: self.v[i],
+            rhoi: self.rho[i],
+            gh: self.hydro.unwrap_or(Vec2::ZERO),
             delta2: c.delta_hc * 2.0,
             renormalised: c.renormalised,
-            grad_i: if c.renormalised { grad_rho[i] } else { Vec2::ZERO },
+            grad_i: if c.renormalised {
+                grad_rho[i]
+            } else {
+                Vec2::ZERO
+            },
         };
-        let drho = ctx.grid.fold_neighbor_lists(xi, fx, nb, 0.0, |drho, nb| {
-            let n = nb.len;
-            c.k.grad_factors(&nb.r2[..n], &mut nb.f[..n]);
-            drho + simd::lane_sum(simd::continuity_lanes(nb, fl, &ci))
-        });
+        (fl, ci)
+    }
+
+    /// The fluid view and the momentum loop's data of particle `i`.
+    #[inline(always)]
+    fn momentum_i(&self, i: usize) -> (simd::FluidView<'_>, simd::MomentumI) {
+        let c = &self.c;
+        let fl = simd::FluidView {
+            v: self.v,
+            rho: self.rho,
+            p: self.p,
+            m: self.m,
+            inv_rho: self.inv_rho,
+            grad_rho: &[],
+        };
+        let mi = simd::MomentumI {
+            vi: self.v[i],
+            rhoi: self.rho[i],
+            pi: self.p[i],
+            inv_i: self.inv_rho[i],
+            alpha_c0_h: c.alpha * c.c0 * c.h,
+            eta2: c.eta2,
+            nu: c.nu,
+            eta2_nu: c.eta2_nu,
+        };
+        (fl, mi)
+    }
+}
+
+simd::multiversion! {
+    /// The fluid–fluid density rates of the pairs of cell row `row` with
+    /// their forward neighbours, each pair once, added into `out` (the
+    /// rates of this row's particles and the next row's, from the row's
+    /// first particle): see [`simd::continuity_pairs`].
+    fn continuity_row(ctx: &PassCtx<'_>, nb: &mut NeighborList, row: usize, out: &mut [Real]) -> () {
+        let (grid, c) = (ctx.grid, &ctx.c);
+        let base = grid.row_start(row);
+        for i in base..grid.row_start(row + 1) {
+            let (fl, ci) = ctx.continuity_i(i);
+            let pi = simd::PairI { mi: ctx.m[i], inv_i: ctx.inv_rho[i] };
+            let own = grid.fold_forward_lists(i, ctx.x, nb, 0.0, |d, nb| {
+                let n = nb.len;
+                c.k.grad_factors(&nb.r2[..n], &mut nb.f[..n]);
+                d + simd::lane_sum(simd::continuity_pairs(nb, fl, &ci, &pi, out, base))
+            });
+            out[i - base] += own;
+        }
+    }
+}
+
+simd::multiversion! {
+    /// The fluid–fluid accelerations of the pairs of cell row `row` with
+    /// their forward neighbours, each pair once, added into `out` as in
+    /// [`continuity_row`]: see [`simd::momentum_pairs`].
+    fn momentum_row(ctx: &PassCtx<'_>, nb: &mut NeighborList, row: usize, out: &mut [Vec2]) -> () {
+        let (grid, c) = (ctx.grid, &ctx.c);
+        let base = grid.row_start(row);
+        for i in base..grid.row_start(row + 1) {
+            let (fl, mi) = ctx.momentum_i(i);
+            let pi = simd::PairI { mi: ctx.m[i], inv_i: ctx.inv_rho[i] };
+            let own = grid.fold_forward_lists(i, ctx.x, nb, Vec2::ZERO, |a, nb| {
+                let n = nb.len;
+                c.k.grad_factors(&nb.r2[..n], &mut nb.f[..n]);
+                let (ax, ay) = simd::momentum_pairs(nb, fl, &mi, &pi, out, base);
+                a + Vec2::new(simd::lane_sum(ax), simd::lane_sum(ay))
+            });
+            out[i - base] += own;
+        }
+    }
+}
+
+simd::multiversion! {
+    /// dρ_i/dt of fluid particle `i`: continuity with δ-SPH diffusion
+    /// against the fluid, continuity against the walls. With `pairs`, the
+    /// fluid part is `fluid` (from [`continuity_row`]); else it is summed
+    /// here over all neighbours.
+    fn continuity_at(ctx: &PassCtx<'_>, nb: &mut NeighborList, i: usize, fluid: Real, pairs: bool) -> Real {
+        let PassCtx { c, x: fx, v: fv, b, .. } = ctx;
+        let (xi, vi) = (fx[i], fv[i]);
+        // dρ_i/dt = Σ_j m_j v_ij·∇W_ij
+        //         + δ h c0 Σ_j 2(ρ_i − ρ_j − ρ^H_ij)(x_ij·∇W_ij)/r² m_j/ρ_j
+        let drho = if pairs {
+            fluid
+        } else {
+            let (fl, ci) = ctx.continuity_i(i);
+            ctx.grid.fold_neighbor_lists(xi, fx, nb, 0.0, |drho, nb| {
+                let n = nb.len;
+                c.k.grad_factors(&nb.r2[..n], &mut nb.f[..n]);
+                drho + simd::lane_sum(simd::continuity_lanes(nb, fl, &ci))
+            })
+        };
         // walls: dρ_i/dt += Σ_w m_w (v_i − v_w)·∇W_iw (prescribed v_w)
         ctx.bgrid.fold_neighbor_lists(xi, &b.x, nb, drho, |mut drho, nb| {
             let n = nb.len;
@@ -523,31 +649,24 @@ simd::multiversion! {
     /// Acceleration of fluid particle `i`: pressure, artificial and laminar
     /// viscosity against the fluid and the walls, the walls' contact
     /// repulsion and the body force.
-    fn momentum_at(ctx: &PassCtx<'_>, nb: &mut NeighborList, i: usize) -> Vec2 {
-        let PassCtx {
-            c, x: fx, v: fv, rho: frho, p: fp, m: fm, inv_rho, b, ..
-        } = ctx;
-        let (xi, vi, rhoi, pi, inv_i) = (fx[i], fv[i], frho[i], fp[i], inv_rho[i]);
+    fn momentum_at(ctx: &PassCtx<'_>, nb: &mut NeighborList, i: usize, fluid: Vec2, pairs: bool) -> Vec2 {
+        let PassCtx { c, x: fx, v: fv, rho: frho, p: fp, b, .. } = ctx;
+        let (xi, vi, rhoi, pi) = (fx[i], fv[i], frho[i], fp[i]);
         let a = ctx.body + ctx.domain.contact(xi, c.contact_range) * c.contact_accel;
         // a_i = g − Σ_j m_j ((p_i + p_j)/(ρ_i ρ_j) + Π_ij) ∇W_ij
         //         + Σ_j m_j ν(ρ_i + ρ_j)/(ρ_i ρ_j) (x_ij·∇W_ij)/(r² + η²) v_ij
-        let fl = simd::FluidView { v: fv, rho: frho, p: fp, m: fm, inv_rho, grad_rho: &[] };
-        let mi = simd::MomentumI {
-            vi,
-            rhoi,
-            pi,
-            inv_i,
-            alpha_c0_h: c.alpha * c.c0 * c.h,
-            eta2: c.eta2,
-            nu: c.nu,
-            eta2_nu: c.eta2_nu,
+        // (with `pairs`, the fluid part is `fluid`, from `momentum_row`)
+        let a = if pairs {
+            a + fluid
+        } else {
+            let (fl, mi) = ctx.momentum_i(i);
+            ctx.grid.fold_neighbor_lists(xi, fx, nb, a, |a, nb| {
+                let n = nb.len;
+                c.k.grad_factors(&nb.r2[..n], &mut nb.f[..n]);
+                let (ax, ay) = simd::momentum_lanes(nb, fl, &mi);
+                a + Vec2::new(simd::lane_sum(ax), simd::lane_sum(ay))
+            })
         };
-        let a = ctx.grid.fold_neighbor_lists(xi, fx, nb, a, |a, nb| {
-            let n = nb.len;
-            c.k.grad_factors(&nb.r2[..n], &mut nb.f[..n]);
-            let (ax, ay) = simd::momentum_lanes(nb, fl, &mi);
-            a + Vec2::new(simd::lane_sum(ax), simd::lane_sum(ay))
-        });
         // Wall neighbours w: the same with the extrapolated p_w, ρ_w, the
         // prescribed wall velocity in Π and the ghost velocity in the
         // no-slip laminar term.
@@ -738,6 +857,52 @@ mod tests {
         let scale: Real = (0..f.len()).map(|i| f.a[i].length() * f.m[i]).sum();
         assert!(scale > 0.0);
         assert!(total.length() < 1e-10 * scale, "{total} vs {scale}");
+    }
+
+    /// The fluid pairs evaluated once each (Newton's third law, rows in
+    /// two phases) give the accelerations and density rates of the sums
+    /// over every neighbour of each particle: a block on a floor with
+    /// walls, moving, with viscosity and Π, both diffusion terms that
+    /// read neighbours.
+    #[test]
+    fn pairs_once_match_the_per_particle_sums() {
+        // The same state evaluated both ways: the sums differ only in
+        // their rounding (their terms are the same products, in another
+        // order), so 1e-12 of the largest magnitude bounds the difference
+        // (a sum of ~30 terms in double precision, each within 2⁻⁵² of
+        // its own value).
+        for diffusion in ["fourtakas2019", "antuono2010"] {
+            let run = |once: bool| {
+                let mut s = crate::testing::block_on_floor((10, 14), (25, 2), 0.5, 0.4, 0.02);
+                s.material.nu = 1e-3;
+                for (i, v) in s.fluid.v.iter_mut().enumerate() {
+                    let t = i as Real;
+                    *v = Vec2::new((t * 0.13).sin(), (t * 0.71).cos()) * 0.5;
+                }
+                let mut params = ParamSet::new(&PARAMS);
+                params.set_choice("diffusion", diffusion).unwrap();
+                params.set_real("alpha", 0.1).unwrap();
+                let mut m = Wcsph::new(params);
+                m.pairs_once = once;
+                let mut lap = Lap::start();
+                m.evaluate(&mut s, 0.0, 1e-4, &mut lap);
+                (s.fluid.a.clone(), s.fluid.drho.clone())
+            };
+            let ((a1, d1), (a0, d0)) = (run(true), run(false));
+            let amax = a0.iter().map(|a| a.length()).fold(0.0, Real::max);
+            let dmax = d0.iter().map(|d| d.abs()).fold(0.0, Real::max);
+            assert!(amax > 0.0 && dmax > 0.0);
+            for i in 0..a0.len() {
+                assert!(
+                    (a1[i] - a0[i]).length() <= 1e-12 * amax,
+                    "{diffusion} a {i}"
+                );
+                assert!(
+                    (d1[i] - d0[i]).abs() <= 1e-12 * dmax,
+                    "{diffusion} drho {i}"
+                );
+            }
+        }
     }
 
     /// The vectorised passes (AVX-512, where the CPU has it) and the
