@@ -385,7 +385,6 @@ impl Wcsph {
             // fluid pairs once each (Newton's third law), rows in two
             // phases; then the walls per particle
             let drho = &mut fluid.drho;
-            par::fill(drho, |_| 0.0);
             par::rows_two_phase(
                 drho,
                 grid.rows(),
@@ -432,7 +431,6 @@ impl Wcsph {
         };
         if self.pairs_once && grid.forward_ready() {
             let a = &mut fluid.a;
-            par::fill(a, |_| Vec2::ZERO);
             par::rows_two_phase(
                 a,
                 grid.rows(),
@@ -574,10 +572,16 @@ simd::multiversion! {
     /// The fluid–fluid density rates of the pairs of cell row `row` with
     /// their forward neighbours, each pair once, added into `out` (the
     /// rates of this row's particles and the next row's, from the row's
-    /// first particle): see [`simd::continuity_pairs`].
+    /// first particle): see [`simd::continuity_pairs`]. An even row (the
+    /// first phase of [`par::rows_two_phase`], which hands every element
+    /// to exactly one such call) zeroes `out` first.
     fn continuity_row(ctx: &PassCtx<'_>, nb: &mut NeighborList, row: usize, out: &mut [Real]) -> () {
         let (grid, c) = (ctx.grid, &ctx.c);
         let base = grid.row_start(row);
+        if row % 2 == 0 {
+            // the first phase's call is the first to touch its two rows
+            out.fill(0.0);
+        }
         for i in base..grid.row_start(row + 1) {
             let (fl, ci) = ctx.continuity_i(i);
             let pi = simd::PairI { mi: ctx.m[i], inv_i: ctx.inv_rho[i] };
@@ -598,6 +602,10 @@ simd::multiversion! {
     fn momentum_row(ctx: &PassCtx<'_>, nb: &mut NeighborList, row: usize, out: &mut [Vec2]) -> () {
         let (grid, c) = (ctx.grid, &ctx.c);
         let base = grid.row_start(row);
+        if row % 2 == 0 {
+            // the first phase's call is the first to touch its two rows
+            out.fill(Vec2::ZERO);
+        }
         for i in base..grid.row_start(row + 1) {
             let (fl, mi) = ctx.momentum_i(i);
             let pi = simd::PairI { mi: ctx.m[i], inv_i: ctx.inv_rho[i] };
