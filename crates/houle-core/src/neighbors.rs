@@ -41,6 +41,11 @@ pub struct Grid {
     /// Scratch of `rebuild`: the next free slot of every cell (kept, so
     /// that a rebuild allocates nothing once the grid has its size).
     cursor: Vec<u32>,
+    /// Per cell, whether it or one of its neighbour cells holds a point
+    /// ([`Grid::mark_near`]; empty, as after every rebuild, when unknown):
+    /// a search from a cell without lets [`Grid::fold_neighbor_lists`]
+    /// return at once.
+    near: Vec<bool>,
 }
 
 impl Grid {
@@ -80,6 +85,7 @@ impl Grid {
             order: Vec::new(),
             sorted: false,
             cursor: Vec::new(),
+            near: Vec::new(),
         }
     }
 
@@ -118,6 +124,7 @@ impl Grid {
     /// Sort the points into cells (counting sort, O(n + cells)).
     pub fn rebuild(&mut self, x: &[Vec2]) {
         let ncell = self.nx * self.ny;
+        self.near.clear();
         self.cell_start.clear();
         self.cell_start.resize(ncell + 1, 0);
         self.cell_of.clear();
@@ -142,6 +149,31 @@ impl Grid {
             let k = &mut self.cursor[c as usize];
             self.order[*k as usize] = i as u32;
             *k += 1;
+        }
+    }
+
+    /// Record, per cell, whether a point of the last rebuild lies in it or
+    /// in one of its neighbour cells (the ones a search from it visits),
+    /// so that searches from the empty neighbourhoods return at once. For
+    /// a grid rebuilt rarely, like the walls' (O(cells); the next rebuild
+    /// forgets it).
+    pub fn mark_near(&mut self) {
+        let (nx, ny) = (self.nx, self.ny);
+        self.near.clear();
+        self.near.resize(nx * ny, false);
+        for cy in 0..ny {
+            for cx in 0..nx {
+                let c = cy * nx + cx;
+                if self.cell_start[c + 1] == self.cell_start[c] {
+                    continue;
+                }
+                for row in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
+                    let (cells, nr) = self.row_cells(cx, row);
+                    for &(c0, c1) in &cells[..nr] {
+                        self.near[c0..c1].fill(true);
+                    }
+                }
+            }
         }
     }
 
@@ -284,10 +316,14 @@ impl Grid {
     ) -> A {
         let r2max = self.radius * self.radius;
         let (cx, cy) = self.cell_coords(xi);
+        list.len = 0;
+        if !self.near.is_empty() && !self.near[cy * self.nx + cx] {
+            // no point in the cells a search from here visits
+            return init;
+        }
         let y0 = cy.saturating_sub(1);
         let y1 = (cy + 1).min(self.ny - 1);
         let mut acc = init;
-        list.len = 0;
         // every index written below indexes `points` (or comes from
         // `compact`, which checks it)
         list.bound = points.len();
@@ -663,6 +699,38 @@ mod tests {
                 }
             }
             prop_assert_eq!(pairs, want);
+        }
+    }
+
+    proptest! {
+        /// With the neighbourhoods marked (`mark_near`), the block searches
+        /// find the same neighbours, periodic or not, from points anywhere
+        /// (inside the grid, outside it, far from every point).
+        #[test]
+        fn marked_searches_find_the_same(
+            pts in prop::collection::vec((-0.5f64..2.5, -0.5f64..1.5), 1..120),
+            probes in prop::collection::vec((-1.0f64..3.0, -1.0f64..2.0), 1..60),
+            radius in 0.05f64..0.6,
+            periodic in any::<bool>(),
+        ) {
+            let wrap = |a: f64| if periodic { a.rem_euclid(2.0) } else { a };
+            let pts: Vec<Vec2> = pts.into_iter().map(|(a, b)| Vec2::new(wrap(a), b)).collect();
+            let period = periodic.then_some(2.0);
+            let mut grid = Grid::new(Vec2::ZERO, Vec2::new(2.0, 1.0), radius, period);
+            grid.rebuild(&pts);
+            let mut marked = grid.clone();
+            marked.mark_near();
+            let mut list = NeighborList::default();
+            let collect = |g: &Grid, p: Vec2, list: &mut NeighborList| {
+                g.fold_neighbor_lists(p, &pts, list, Vec::new(), |mut v, nb| {
+                    v.extend_from_slice(nb.js());
+                    v
+                })
+            };
+            for &(a, b) in &probes {
+                let p = Vec2::new(wrap(a), b);
+                prop_assert_eq!(collect(&grid, p, &mut list), collect(&marked, p, &mut list));
+            }
         }
     }
 

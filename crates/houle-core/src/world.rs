@@ -261,6 +261,9 @@ impl State {
         let order = self.bgrid.order().to_vec();
         self.boundary.permute(&order);
         self.bgrid.mark_sorted();
+        // (most fluid particles have no wall near: their wall searches
+        // then end at once)
+        self.bgrid.mark_near();
         self.grid.rebuild(&self.fluid.x);
     }
 

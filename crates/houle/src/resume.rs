@@ -235,6 +235,7 @@ pub(crate) fn restore(c: &Checkpoint, dir: &Path) -> Result<Restored, String> {
         // The grids index the arrays as they are: rebuilt, not reordered.
         s.grid.rebuild(&s.fluid.x);
         s.bgrid.rebuild(&s.boundary.x);
+        s.bgrid.mark_near();
         s.check()
             .map_err(|x| format!("the stored state fails the health check: {x}"))?;
     }
