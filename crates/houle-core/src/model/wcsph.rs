@@ -578,7 +578,7 @@ simd::multiversion! {
     fn continuity_row(ctx: &PassCtx<'_>, nb: &mut NeighborList, row: usize, out: &mut [Real]) -> () {
         let (grid, c) = (ctx.grid, &ctx.c);
         let base = grid.row_start(row);
-        if row % 2 == 0 {
+        if row.is_multiple_of(2) {
             // the first phase's call is the first to touch its two rows
             out.fill(0.0);
         }
@@ -602,7 +602,7 @@ simd::multiversion! {
     fn momentum_row(ctx: &PassCtx<'_>, nb: &mut NeighborList, row: usize, out: &mut [Vec2]) -> () {
         let (grid, c) = (ctx.grid, &ctx.c);
         let base = grid.row_start(row);
-        if row % 2 == 0 {
+        if row.is_multiple_of(2) {
             // the first phase's call is the first to touch its two rows
             out.fill(Vec2::ZERO);
         }
