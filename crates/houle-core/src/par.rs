@@ -127,10 +127,21 @@ where
     S: Fn(usize) -> usize + Sync,
     F: Fn(usize, &mut [T]) + Sync,
 {
-    // split while both halves have work worth a task
-    if q1 - q0 >= 2 && out.len() >= 1024 {
-        let mid = (q0 + q1) / 2;
-        let cut = start(p + 2 * mid) - start(p + 2 * q0);
+    // split while there is work worth two tasks, at the row that halves
+    // the elements (rows differ in size: a tank's empty rows hold none)
+    if q1 - q0 >= 2 && out.len() >= 512 {
+        let s0 = start(p + 2 * q0);
+        let (mut lo, mut hi) = (q0 + 1, q1 - 1);
+        while lo < hi {
+            let m = (lo + hi) / 2;
+            if start(p + 2 * m) - s0 < out.len() / 2 {
+                lo = m + 1;
+            } else {
+                hi = m;
+            }
+        }
+        let mid = lo;
+        let cut = start(p + 2 * mid) - s0;
         let (a, b) = out.split_at_mut(cut);
         join(
             || phase(a, p, q0, mid, rows, start, f),
