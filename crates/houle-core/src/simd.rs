@@ -204,21 +204,36 @@ pub fn continuity_lanes_portable(
     let n = nb.len;
     let mut acc = [0.0; LANES];
     for k in 0..n {
-        let j = nb.j[k] as usize;
-        let (fw, dx, dy) = (nb.f[k], nb.dx[k], nb.dy[k]);
-        let (mj, vj) = (fl.m[j], fl.v[j]);
-        let vr = (c.vi.x - vj.x) * dx + (c.vi.y - vj.y) * dy;
-        let mut rho_ij = (c.rhoi - fl.rho[j]) - (c.gh.x * dx + c.gh.y * dy);
-        if c.renormalised {
-            // ψ_ij/2 = ρ_i − ρ_j − ½(∇ρ_i^L + ∇ρ_j^L)·x_ij
-            let g = c.grad_i + fl.grad_rho[j];
-            rho_ij -= 0.5 * (g.x * dx + g.y * dy);
-        }
-        let d = mj * fw * vr + c.delta2 * rho_ij * fw * mj * fl.inv_rho[j];
-        acc[k % LANES] += d;
+        let (_, mj, a, b, inv_j) = continuity_term(nb, fl, c, k);
+        acc[k % LANES] += mj * (a + b * inv_j);
     }
     pad_lanes(&mut acc, n);
     acc
+}
+
+/// The density-rate terms of block entry `k` (the portable form of
+/// `x86::continuity_terms`): `(j, m_j, A, B, 1/ρ_j)` with
+/// `A = f v_ij·x_ij` and `B = 2δhc0 ψ_ij f`, ψ_ij the corrected
+/// `ρ_i − ρ_j`. Particle `i` gets `m_j (A + B/ρ_j)`; `j` gets
+/// `m_i (A − B/ρ_i)` (A symmetric, B antisymmetric in the pair).
+#[inline(always)]
+fn continuity_term(
+    nb: &NeighborList,
+    fl: FluidView<'_>,
+    c: &ContinuityI,
+    k: usize,
+) -> (usize, Real, Real, Real, Real) {
+    let j = nb.j[k] as usize;
+    let (fw, dx, dy) = (nb.f[k], nb.dx[k], nb.dy[k]);
+    let vj = fl.v[j];
+    let vr = (c.vi.x - vj.x) * dx + (c.vi.y - vj.y) * dy;
+    let mut rho_ij = (c.rhoi - fl.rho[j]) - (c.gh.x * dx + c.gh.y * dy);
+    if c.renormalised {
+        // ψ_ij/2 = ρ_i − ρ_j − ½(∇ρ_i^L + ∇ρ_j^L)·x_ij
+        let g = c.grad_i + fl.grad_rho[j];
+        rho_ij -= 0.5 * (g.x * dx + g.y * dy);
+    }
+    (j, fl.m[j], fw * vr, c.delta2 * rho_ij * fw, fl.inv_rho[j])
 }
 
 /// Add the zeros the vectorised loops add in the unused lanes of the last
@@ -282,23 +297,39 @@ pub fn momentum_lanes_portable(
     let n = nb.len;
     let (mut ax, mut ay) = ([0.0; LANES], [0.0; LANES]);
     for k in 0..n {
-        let j = nb.j[k] as usize;
-        let (fw, dx, dy, r2) = (nb.f[k], nb.dx[k], nb.dy[k], nb.r2[k]);
-        let (mj, inv_j, rhoj, vj) = (fl.m[j], fl.inv_rho[j], fl.rho[j], fl.v[j]);
-        let (vx, vy) = (c.vi.x - vj.x, c.vi.y - vj.y);
-        let vr = vx * dx + vy * dy;
-        // Π_ij = −α c0 μ_ij/ρ̄_ij, μ_ij = h v_ij·x_ij/(r² + η²), for
-        // approaching pairs only (min(vr, 0): no branch)
-        let pi_ij = c.alpha_c0_h * vr.min(0.0) * 2.0 / ((r2 + c.eta2) * (c.rhoi + rhoj));
-        let coef = mj * ((c.pi + fl.p[j]) * (c.inv_i * inv_j) - pi_ij) * fw;
-        // laminar: (ρ_i + ρ_j)/(ρ_i ρ_j) = 1/ρ_i + 1/ρ_j, x_ij·∇W_ij = r² f
-        let lam = mj * c.nu * (c.inv_i + inv_j) * (r2 * fw) / (r2 + c.eta2_nu);
-        ax[k % LANES] += lam * vx - coef * dx;
-        ay[k % LANES] += lam * vy - coef * dy;
+        let (_, mj, tx, ty) = momentum_term(nb, fl, c, k);
+        ax[k % LANES] += mj * tx;
+        ay[k % LANES] += mj * ty;
     }
     pad_lanes(&mut ax, n);
     pad_lanes(&mut ay, n);
     (ax, ay)
+}
+
+/// The momentum terms of block entry `k` (the portable form of
+/// `x86::momentum_terms`): `(j, m_j, T_ij)` with `T_ij = L v_ij − S x_ij`,
+/// `S = ((p_i + p_j)/(ρ_i ρ_j) − Π_ij) f` and
+/// `L = ν (1/ρ_i + 1/ρ_j) r² f/(r² + η²)`. Particle `i` gets `m_j T_ij`;
+/// `j` gets `−m_i T_ij` (T antisymmetric in the pair).
+#[inline(always)]
+fn momentum_term(
+    nb: &NeighborList,
+    fl: FluidView<'_>,
+    c: &MomentumI,
+    k: usize,
+) -> (usize, Real, Real, Real) {
+    let j = nb.j[k] as usize;
+    let (fw, dx, dy, r2) = (nb.f[k], nb.dx[k], nb.dy[k], nb.r2[k]);
+    let (inv_j, rhoj, vj) = (fl.inv_rho[j], fl.rho[j], fl.v[j]);
+    let (vx, vy) = (c.vi.x - vj.x, c.vi.y - vj.y);
+    let vr = vx * dx + vy * dy;
+    // Π_ij = −α c0 μ_ij/ρ̄_ij, μ_ij = h v_ij·x_ij/(r² + η²), for
+    // approaching pairs only (min(vr, 0): no branch)
+    let pi_ij = c.alpha_c0_h * vr.min(0.0) * 2.0 / ((r2 + c.eta2) * (c.rhoi + rhoj));
+    let sc = ((c.pi + fl.p[j]) * (c.inv_i * inv_j) - pi_ij) * fw;
+    // laminar: (ρ_i + ρ_j)/(ρ_i ρ_j) = 1/ρ_i + 1/ρ_j, x_ij·∇W_ij = r² f
+    let lam = c.nu * (c.inv_i + inv_j) * (r2 * fw) / (r2 + c.eta2_nu);
+    (j, fl.m[j], lam * vx - sc * dx, lam * vy - sc * dy)
 }
 
 /// What the pair-once loops know of particle `i` besides the rest of
@@ -370,16 +401,7 @@ pub fn momentum_pairs_portable(
     let n = nb.len;
     let (mut ax, mut ay) = ([0.0; LANES], [0.0; LANES]);
     for k in 0..n {
-        let j = nb.j[k] as usize;
-        let (fw, dx, dy, r2) = (nb.f[k], nb.dx[k], nb.dy[k], nb.r2[k]);
-        let (mj, inv_j, rhoj, vj) = (fl.m[j], fl.inv_rho[j], fl.rho[j], fl.v[j]);
-        let (vx, vy) = (c.vi.x - vj.x, c.vi.y - vj.y);
-        let vr = vx * dx + vy * dy;
-        // Π_ij = −α c0 μ_ij/ρ̄_ij for approaching pairs (min(vr, 0))
-        let pi_ij = c.alpha_c0_h * vr.min(0.0) * 2.0 / ((r2 + c.eta2) * (c.rhoi + rhoj));
-        let sc = ((c.pi + fl.p[j]) * (c.inv_i * inv_j) - pi_ij) * fw;
-        let lam = c.nu * (c.inv_i + inv_j) * (r2 * fw) / (r2 + c.eta2_nu);
-        let (tx, ty) = (lam * vx - sc * dx, lam * vy - sc * dy);
+        let (j, mj, tx, ty) = momentum_term(nb, fl, c, k);
         ax[k % LANES] += mj * tx;
         ay[k % LANES] += mj * ty;
         let o = &mut out[j - base];
@@ -431,18 +453,8 @@ pub fn continuity_pairs_portable(
     let n = nb.len;
     let mut acc = [0.0; LANES];
     for k in 0..n {
-        let j = nb.j[k] as usize;
-        let (fw, dx, dy) = (nb.f[k], nb.dx[k], nb.dy[k]);
-        let (mj, vj) = (fl.m[j], fl.v[j]);
-        let vr = (c.vi.x - vj.x) * dx + (c.vi.y - vj.y) * dy;
-        let mut rho_ij = (c.rhoi - fl.rho[j]) - (c.gh.x * dx + c.gh.y * dy);
-        if c.renormalised {
-            let g = c.grad_i + fl.grad_rho[j];
-            rho_ij -= 0.5 * (g.x * dx + g.y * dy);
-        }
-        let a = fw * vr;
-        let b = c.delta2 * rho_ij * fw;
-        acc[k % LANES] += mj * (a + b * fl.inv_rho[j]);
+        let (j, mj, a, b, inv_j) = continuity_term(nb, fl, c, k);
+        acc[k % LANES] += mj * (a + b * inv_j);
         out[j - base] += pi.mi * (a - b * pi.inv_i);
     }
     pad_lanes(&mut acc, n);
@@ -596,6 +608,82 @@ mod x86 {
         unsafe { _mm512_loadu_pd(a.as_ptr().add(k0)) }
     }
 
+    /// The broadcast per-particle constants of the continuity terms.
+    struct ContinuityV {
+        vix: __m512d,
+        viy: __m512d,
+        rhoi: __m512d,
+        ghx: __m512d,
+        ghy: __m512d,
+        delta2: __m512d,
+        gix: __m512d,
+        giy: __m512d,
+    }
+
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    fn continuity_v(c: &ContinuityI) -> ContinuityV {
+        let set = _mm512_set1_pd;
+        ContinuityV {
+            vix: set(c.vi.x),
+            viy: set(c.vi.y),
+            rhoi: set(c.rhoi),
+            ghx: set(c.gh.x),
+            ghy: set(c.gh.y),
+            delta2: set(c.delta2),
+            gix: set(c.grad_i.x),
+            giy: set(c.grad_i.y),
+        }
+    }
+
+    /// [`continuity_term`](super::continuity_term) for the 8 entries from
+    /// `k0`: their indices and mask, `m_j`, `A`, `B` and `1/ρ_j`.
+    ///
+    /// # Safety
+    /// AVX-512F; `k0 < nb.len`; every index of the block is below the
+    /// arrays' lengths, which are below `GATHER_LIMIT`.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    unsafe fn continuity_terms(
+        nb: &NeighborList,
+        fl: FluidView<'_>,
+        c: &ContinuityI,
+        cv: &ContinuityV,
+        k0: usize,
+    ) -> (__m256i, __mmask8, [__m512d; 4]) {
+        let v = fl.v.as_ptr() as *const f64;
+        let grad = fl.grad_rho.as_ptr() as *const f64;
+        // SAFETY: k0 < len <= LIST_CAP, so k0 + 8 <= LIST_CAP + LIST_PAD;
+        // masked-in indices are below the arrays' lengths (the caller's
+        // contract), and v and grad hold 2 f64 per index.
+        unsafe {
+            let (idx, mask) = lanes_at(nb, k0);
+            let idx2 = _mm256_slli_epi32::<1>(idx);
+            let (fw, dx, dy) = (load(&nb.f, k0), load(&nb.dx, k0), load(&nb.dy, k0));
+            let vjx = gather(v, idx2, mask);
+            let vjy = gather(v.add(1), idx2, mask);
+            let vr = _mm512_add_pd(
+                _mm512_mul_pd(_mm512_sub_pd(cv.vix, vjx), dx),
+                _mm512_mul_pd(_mm512_sub_pd(cv.viy, vjy), dy),
+            );
+            let mut rho_ij = _mm512_sub_pd(
+                _mm512_sub_pd(cv.rhoi, gather(fl.rho.as_ptr(), idx, mask)),
+                _mm512_add_pd(_mm512_mul_pd(cv.ghx, dx), _mm512_mul_pd(cv.ghy, dy)),
+            );
+            if c.renormalised {
+                let gx = _mm512_add_pd(cv.gix, gather(grad, idx2, mask));
+                let gy = _mm512_add_pd(cv.giy, gather(grad.add(1), idx2, mask));
+                let gr = _mm512_add_pd(_mm512_mul_pd(gx, dx), _mm512_mul_pd(gy, dy));
+                rho_ij = _mm512_sub_pd(rho_ij, _mm512_mul_pd(_mm512_set1_pd(0.5), gr));
+            }
+            let mj = gather(fl.m.as_ptr(), idx, mask);
+            let a = _mm512_mul_pd(fw, vr);
+            let b = _mm512_mul_pd(_mm512_mul_pd(cv.delta2, rho_ij), fw);
+            let inv_j = gather(fl.inv_rho.as_ptr(), idx, mask);
+            (idx, mask, [mj, a, b, inv_j])
+        }
+    }
+
     /// [`continuity_lanes`] with AVX-512F: 8 neighbours per iteration.
     ///
     /// # Safety
@@ -607,55 +695,151 @@ mod x86 {
         fl: FluidView<'_>,
         c: &ContinuityI,
     ) -> [Real; LANES] {
-        let set = _mm512_set1_pd;
-        let (vix, viy, rhoi) = (set(c.vi.x), set(c.vi.y), set(c.rhoi));
-        let (ghx, ghy, delta2) = (set(c.gh.x), set(c.gh.y), set(c.delta2));
-        let (gix, giy, half) = (set(c.grad_i.x), set(c.grad_i.y), set(0.5));
-        let v = fl.v.as_ptr() as *const f64;
-        let grad = fl.grad_rho.as_ptr() as *const f64;
+        let cv = continuity_v(c);
         let mut acc = _mm512_setzero_pd();
         let mut k0 = 0;
         while k0 < nb.len {
-            // SAFETY: k0 < len <= LIST_CAP, so k0 + 8 <= LIST_CAP + LIST_PAD;
-            // masked-in indices are below the arrays' lengths (checked by
-            // the caller), and v holds 2 f64 per index.
-            let d = unsafe {
-                let (idx, mask) = lanes_at(nb, k0);
-                let idx2 = _mm256_slli_epi32::<1>(idx);
-                let (fw, dx, dy) = (load(&nb.f, k0), load(&nb.dx, k0), load(&nb.dy, k0));
-                let mj = gather(fl.m.as_ptr(), idx, mask);
-                let vjx = gather(v, idx2, mask);
-                let vjy = gather(v.add(1), idx2, mask);
-                let rhoj = gather(fl.rho.as_ptr(), idx, mask);
-                let inv_j = gather(fl.inv_rho.as_ptr(), idx, mask);
-                let vr = _mm512_add_pd(
-                    _mm512_mul_pd(_mm512_sub_pd(vix, vjx), dx),
-                    _mm512_mul_pd(_mm512_sub_pd(viy, vjy), dy),
-                );
-                let mut rho_ij = _mm512_sub_pd(
-                    _mm512_sub_pd(rhoi, rhoj),
-                    _mm512_add_pd(_mm512_mul_pd(ghx, dx), _mm512_mul_pd(ghy, dy)),
-                );
-                if c.renormalised {
-                    let gx = _mm512_add_pd(gix, gather(grad, idx2, mask));
-                    let gy = _mm512_add_pd(giy, gather(grad.add(1), idx2, mask));
-                    let gr = _mm512_add_pd(_mm512_mul_pd(gx, dx), _mm512_mul_pd(gy, dy));
-                    rho_ij = _mm512_sub_pd(rho_ij, _mm512_mul_pd(half, gr));
-                }
-                let conv = _mm512_mul_pd(_mm512_mul_pd(mj, fw), vr);
-                let diff = _mm512_mul_pd(
-                    _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(delta2, rho_ij), fw), mj),
-                    inv_j,
-                );
-                _mm512_maskz_mov_pd(mask, _mm512_add_pd(conv, diff))
-            };
-            acc = _mm512_add_pd(acc, d);
+            // SAFETY: k0 < len, and the caller's contract.
+            let (_, mask, [mj, a, b, inv_j]) = unsafe { continuity_terms(nb, fl, c, &cv, k0) };
+            let d = _mm512_mul_pd(mj, _mm512_add_pd(a, _mm512_mul_pd(b, inv_j)));
+            acc = _mm512_add_pd(acc, _mm512_maskz_mov_pd(mask, d));
             k0 += 8;
         }
         let mut out = [0.0; LANES];
         // SAFETY: out holds 8 f64.
         unsafe { _mm512_storeu_pd(out.as_mut_ptr(), acc) };
         out
+    }
+
+    /// [`continuity_pairs`] with AVX-512F: 8 neighbours per iteration, the
+    /// mirrored terms gathered, updated and scattered back (the 8 indices
+    /// of an iteration are distinct, so the scatter has no conflict).
+    ///
+    /// # Safety
+    /// As [`continuity_lanes_avx512`], and every index of the block in
+    /// `base..base + out.len()`, below `GATHER_LIMIT`.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn continuity_pairs_avx512(
+        nb: &NeighborList,
+        fl: FluidView<'_>,
+        c: &ContinuityI,
+        pi: &PairI,
+        out: &mut [Real],
+        base: usize,
+    ) -> [Real; LANES] {
+        let cv = continuity_v(c);
+        let (mi, inv_i) = (_mm512_set1_pd(pi.mi), _mm512_set1_pd(pi.inv_i));
+        let o = out.as_mut_ptr();
+        let shift = _mm256_set1_epi32(base as i32);
+        let mut acc = _mm512_setzero_pd();
+        let mut k0 = 0;
+        while k0 < nb.len {
+            // SAFETY: k0 < len, and the caller's contract: the local
+            // indices j − base are below out.len().
+            unsafe {
+                let (idx, mask, [mj, a, b, inv_j]) = continuity_terms(nb, fl, c, &cv, k0);
+                let d = _mm512_mul_pd(mj, _mm512_add_pd(a, _mm512_mul_pd(b, inv_j)));
+                acc = _mm512_add_pd(acc, _mm512_maskz_mov_pd(mask, d));
+                let loc = _mm256_sub_epi32(idx, shift);
+                let e = _mm512_mul_pd(mi, _mm512_sub_pd(a, _mm512_mul_pd(b, inv_i)));
+                let oj = gather(o, loc, mask);
+                _mm512_mask_i32scatter_pd::<8>(o, mask, loc, _mm512_add_pd(oj, e));
+            }
+            k0 += 8;
+        }
+        let mut out8 = [0.0; LANES];
+        // SAFETY: out8 holds 8 f64.
+        unsafe { _mm512_storeu_pd(out8.as_mut_ptr(), acc) };
+        out8
+    }
+
+    /// The broadcast per-particle constants of the momentum terms.
+    struct MomentumV {
+        vix: __m512d,
+        viy: __m512d,
+        rhoi: __m512d,
+        p_i: __m512d,
+        inv_i: __m512d,
+        ach: __m512d,
+        eta2: __m512d,
+        nu: __m512d,
+        eta2_nu: __m512d,
+    }
+
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    fn momentum_v(c: &MomentumI) -> MomentumV {
+        let set = _mm512_set1_pd;
+        MomentumV {
+            vix: set(c.vi.x),
+            viy: set(c.vi.y),
+            rhoi: set(c.rhoi),
+            p_i: set(c.pi),
+            inv_i: set(c.inv_i),
+            ach: set(c.alpha_c0_h),
+            eta2: set(c.eta2),
+            nu: set(c.nu),
+            eta2_nu: set(c.eta2_nu),
+        }
+    }
+
+    /// [`momentum_term`](super::momentum_term) for the 8 entries from
+    /// `k0`: their indices and mask, `m_j` and `T_ij`.
+    ///
+    /// # Safety
+    /// As [`continuity_terms`].
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    unsafe fn momentum_terms(
+        nb: &NeighborList,
+        fl: FluidView<'_>,
+        cv: &MomentumV,
+        k0: usize,
+    ) -> (__m256i, __mmask8, [__m512d; 3]) {
+        let v = fl.v.as_ptr() as *const f64;
+        let zero = _mm512_setzero_pd();
+        // SAFETY: as in continuity_terms.
+        unsafe {
+            let (idx, mask) = lanes_at(nb, k0);
+            let idx2 = _mm256_slli_epi32::<1>(idx);
+            let (fw, dx, dy, r2) = (
+                load(&nb.f, k0),
+                load(&nb.dx, k0),
+                load(&nb.dy, k0),
+                load(&nb.r2, k0),
+            );
+            let inv_j = gather(fl.inv_rho.as_ptr(), idx, mask);
+            let rhoj = gather(fl.rho.as_ptr(), idx, mask);
+            let pj = gather(fl.p.as_ptr(), idx, mask);
+            let vx = _mm512_sub_pd(cv.vix, gather(v, idx2, mask));
+            let vy = _mm512_sub_pd(cv.viy, gather(v.add(1), idx2, mask));
+            let vr = _mm512_add_pd(_mm512_mul_pd(vx, dx), _mm512_mul_pd(vy, dy));
+            // min(vr, 0) as f64::min: 0 where vr is NaN (the second operand)
+            let pi_ij = _mm512_div_pd(
+                _mm512_mul_pd(
+                    _mm512_mul_pd(cv.ach, _mm512_min_pd(vr, zero)),
+                    _mm512_set1_pd(2.0),
+                ),
+                _mm512_mul_pd(_mm512_add_pd(r2, cv.eta2), _mm512_add_pd(cv.rhoi, rhoj)),
+            );
+            let sc = _mm512_mul_pd(
+                _mm512_sub_pd(
+                    _mm512_mul_pd(_mm512_add_pd(cv.p_i, pj), _mm512_mul_pd(cv.inv_i, inv_j)),
+                    pi_ij,
+                ),
+                fw,
+            );
+            let lam = _mm512_div_pd(
+                _mm512_mul_pd(
+                    _mm512_mul_pd(cv.nu, _mm512_add_pd(cv.inv_i, inv_j)),
+                    _mm512_mul_pd(r2, fw),
+                ),
+                _mm512_add_pd(r2, cv.eta2_nu),
+            );
+            let tx = _mm512_sub_pd(_mm512_mul_pd(lam, vx), _mm512_mul_pd(sc, dx));
+            let ty = _mm512_sub_pd(_mm512_mul_pd(lam, vy), _mm512_mul_pd(sc, dy));
+            (idx, mask, [gather(fl.m.as_ptr(), idx, mask), tx, ty])
+        }
     }
 
     /// [`momentum_lanes`] with AVX-512F: 8 neighbours per iteration.
@@ -669,65 +853,14 @@ mod x86 {
         fl: FluidView<'_>,
         c: &MomentumI,
     ) -> ([Real; LANES], [Real; LANES]) {
-        let set = _mm512_set1_pd;
-        let (vix, viy, rhoi, pi, inv_i) = (
-            set(c.vi.x),
-            set(c.vi.y),
-            set(c.rhoi),
-            set(c.pi),
-            set(c.inv_i),
-        );
-        let (ach, eta2, nu, eta2_nu) = (set(c.alpha_c0_h), set(c.eta2), set(c.nu), set(c.eta2_nu));
-        let (zero, two) = (_mm512_setzero_pd(), set(2.0));
-        let v = fl.v.as_ptr() as *const f64;
-        let (mut ax, mut ay) = (zero, zero);
+        let cv = momentum_v(c);
+        let (mut ax, mut ay) = (_mm512_setzero_pd(), _mm512_setzero_pd());
         let mut k0 = 0;
         while k0 < nb.len {
-            // SAFETY: as in continuity_lanes_avx512.
-            let (cx, cy) = unsafe {
-                let (idx, mask) = lanes_at(nb, k0);
-                let idx2 = _mm256_slli_epi32::<1>(idx);
-                let (fw, dx, dy, r2) = (
-                    load(&nb.f, k0),
-                    load(&nb.dx, k0),
-                    load(&nb.dy, k0),
-                    load(&nb.r2, k0),
-                );
-                let mj = gather(fl.m.as_ptr(), idx, mask);
-                let inv_j = gather(fl.inv_rho.as_ptr(), idx, mask);
-                let rhoj = gather(fl.rho.as_ptr(), idx, mask);
-                let pj = gather(fl.p.as_ptr(), idx, mask);
-                let vx = _mm512_sub_pd(vix, gather(v, idx2, mask));
-                let vy = _mm512_sub_pd(viy, gather(v.add(1), idx2, mask));
-                let vr = _mm512_add_pd(_mm512_mul_pd(vx, dx), _mm512_mul_pd(vy, dy));
-                // min(vr, 0) as f64::min: 0 where vr is NaN (the second operand)
-                let pi_ij = _mm512_div_pd(
-                    _mm512_mul_pd(_mm512_mul_pd(ach, _mm512_min_pd(vr, zero)), two),
-                    _mm512_mul_pd(_mm512_add_pd(r2, eta2), _mm512_add_pd(rhoi, rhoj)),
-                );
-                let coef = _mm512_mul_pd(
-                    _mm512_mul_pd(
-                        mj,
-                        _mm512_sub_pd(
-                            _mm512_mul_pd(_mm512_add_pd(pi, pj), _mm512_mul_pd(inv_i, inv_j)),
-                            pi_ij,
-                        ),
-                    ),
-                    fw,
-                );
-                let lam = _mm512_div_pd(
-                    _mm512_mul_pd(
-                        _mm512_mul_pd(_mm512_mul_pd(mj, nu), _mm512_add_pd(inv_i, inv_j)),
-                        _mm512_mul_pd(r2, fw),
-                    ),
-                    _mm512_add_pd(r2, eta2_nu),
-                );
-                let cx = _mm512_sub_pd(_mm512_mul_pd(lam, vx), _mm512_mul_pd(coef, dx));
-                let cy = _mm512_sub_pd(_mm512_mul_pd(lam, vy), _mm512_mul_pd(coef, dy));
-                (_mm512_maskz_mov_pd(mask, cx), _mm512_maskz_mov_pd(mask, cy))
-            };
-            ax = _mm512_add_pd(ax, cx);
-            ay = _mm512_add_pd(ay, cy);
+            // SAFETY: k0 < len, and the caller's contract.
+            let (_, mask, [mj, tx, ty]) = unsafe { momentum_terms(nb, fl, &cv, k0) };
+            ax = _mm512_add_pd(ax, _mm512_maskz_mov_pd(mask, _mm512_mul_pd(mj, tx)));
+            ay = _mm512_add_pd(ay, _mm512_maskz_mov_pd(mask, _mm512_mul_pd(mj, ty)));
             k0 += 8;
         }
         let (mut ox, mut oy) = ([0.0; LANES], [0.0; LANES]);
@@ -739,13 +872,10 @@ mod x86 {
         (ox, oy)
     }
 
-    /// [`momentum_pairs`] with AVX-512F: 8 neighbours per iteration, the
-    /// mirrored terms gathered, updated and scattered back (the 8 indices
-    /// of an iteration are distinct, so the scatter has no conflict).
+    /// [`momentum_pairs`] with AVX-512F: as [`continuity_pairs_avx512`].
     ///
     /// # Safety
-    /// AVX-512F; every index of the block is below the arrays' lengths and
-    /// in `base..base + out.len()`, all below `GATHER_LIMIT`.
+    /// As [`continuity_pairs_avx512`].
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn momentum_pairs_avx512(
         nb: &NeighborList,
@@ -755,64 +885,20 @@ mod x86 {
         out: &mut [Vec2],
         base: usize,
     ) -> ([Real; LANES], [Real; LANES]) {
-        let set = _mm512_set1_pd;
-        let (vix, viy, rhoi, p_i, inv_i) = (
-            set(c.vi.x),
-            set(c.vi.y),
-            set(c.rhoi),
-            set(c.pi),
-            set(c.inv_i),
-        );
-        let (ach, eta2, nu, eta2_nu) = (set(c.alpha_c0_h), set(c.eta2), set(c.nu), set(c.eta2_nu));
-        let (zero, two, mi) = (_mm512_setzero_pd(), set(2.0), set(pi.mi));
-        let v = fl.v.as_ptr() as *const f64;
+        let cv = momentum_v(c);
+        let mi = _mm512_set1_pd(pi.mi);
         let o = out.as_mut_ptr() as *mut f64;
         let shift = _mm256_set1_epi32(base as i32);
-        let (mut ax, mut ay) = (zero, zero);
+        let (mut ax, mut ay) = (_mm512_setzero_pd(), _mm512_setzero_pd());
         let mut k0 = 0;
         while k0 < nb.len {
-            // SAFETY: as in momentum_lanes_avx512; the local indices
-            // j − base are below out.len() (the caller's contract), and o
-            // holds 2 f64 per index.
+            // SAFETY: k0 < len, and the caller's contract; o holds 2 f64
+            // per local index.
             unsafe {
-                let (idx, mask) = lanes_at(nb, k0);
-                let idx2 = _mm256_slli_epi32::<1>(idx);
-                let loc2 = _mm256_slli_epi32::<1>(_mm256_sub_epi32(idx, shift));
-                let (fw, dx, dy, r2) = (
-                    load(&nb.f, k0),
-                    load(&nb.dx, k0),
-                    load(&nb.dy, k0),
-                    load(&nb.r2, k0),
-                );
-                let mj = gather(fl.m.as_ptr(), idx, mask);
-                let inv_j = gather(fl.inv_rho.as_ptr(), idx, mask);
-                let rhoj = gather(fl.rho.as_ptr(), idx, mask);
-                let pj = gather(fl.p.as_ptr(), idx, mask);
-                let vx = _mm512_sub_pd(vix, gather(v, idx2, mask));
-                let vy = _mm512_sub_pd(viy, gather(v.add(1), idx2, mask));
-                let vr = _mm512_add_pd(_mm512_mul_pd(vx, dx), _mm512_mul_pd(vy, dy));
-                let pi_ij = _mm512_div_pd(
-                    _mm512_mul_pd(_mm512_mul_pd(ach, _mm512_min_pd(vr, zero)), two),
-                    _mm512_mul_pd(_mm512_add_pd(r2, eta2), _mm512_add_pd(rhoi, rhoj)),
-                );
-                let sc = _mm512_mul_pd(
-                    _mm512_sub_pd(
-                        _mm512_mul_pd(_mm512_add_pd(p_i, pj), _mm512_mul_pd(inv_i, inv_j)),
-                        pi_ij,
-                    ),
-                    fw,
-                );
-                let lam = _mm512_div_pd(
-                    _mm512_mul_pd(
-                        _mm512_mul_pd(nu, _mm512_add_pd(inv_i, inv_j)),
-                        _mm512_mul_pd(r2, fw),
-                    ),
-                    _mm512_add_pd(r2, eta2_nu),
-                );
-                let tx = _mm512_sub_pd(_mm512_mul_pd(lam, vx), _mm512_mul_pd(sc, dx));
-                let ty = _mm512_sub_pd(_mm512_mul_pd(lam, vy), _mm512_mul_pd(sc, dy));
+                let (idx, mask, [mj, tx, ty]) = momentum_terms(nb, fl, &cv, k0);
                 ax = _mm512_add_pd(ax, _mm512_maskz_mov_pd(mask, _mm512_mul_pd(mj, tx)));
                 ay = _mm512_add_pd(ay, _mm512_maskz_mov_pd(mask, _mm512_mul_pd(mj, ty)));
+                let loc2 = _mm256_slli_epi32::<1>(_mm256_sub_epi32(idx, shift));
                 let ox = gather(o, loc2, mask);
                 let oy = gather(o.add(1), loc2, mask);
                 let nx = _mm512_sub_pd(ox, _mm512_mul_pd(mi, tx));
@@ -829,72 +915,6 @@ mod x86 {
             _mm512_storeu_pd(oy.as_mut_ptr(), ay);
         }
         (ox, oy)
-    }
-
-    /// [`continuity_pairs`] with AVX-512F: 8 neighbours per iteration.
-    ///
-    /// # Safety
-    /// As [`momentum_pairs_avx512`].
-    #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn continuity_pairs_avx512(
-        nb: &NeighborList,
-        fl: FluidView<'_>,
-        c: &ContinuityI,
-        pi: &PairI,
-        out: &mut [Real],
-        base: usize,
-    ) -> [Real; LANES] {
-        let set = _mm512_set1_pd;
-        let (vix, viy, rhoi) = (set(c.vi.x), set(c.vi.y), set(c.rhoi));
-        let (ghx, ghy, delta2) = (set(c.gh.x), set(c.gh.y), set(c.delta2));
-        let (gix, giy, half) = (set(c.grad_i.x), set(c.grad_i.y), set(0.5));
-        let (mi, inv_i) = (set(pi.mi), set(pi.inv_i));
-        let v = fl.v.as_ptr() as *const f64;
-        let grad = fl.grad_rho.as_ptr() as *const f64;
-        let o = out.as_mut_ptr();
-        let shift = _mm256_set1_epi32(base as i32);
-        let mut acc = _mm512_setzero_pd();
-        let mut k0 = 0;
-        while k0 < nb.len {
-            // SAFETY: as in momentum_pairs_avx512.
-            unsafe {
-                let (idx, mask) = lanes_at(nb, k0);
-                let idx2 = _mm256_slli_epi32::<1>(idx);
-                let loc = _mm256_sub_epi32(idx, shift);
-                let (fw, dx, dy) = (load(&nb.f, k0), load(&nb.dx, k0), load(&nb.dy, k0));
-                let mj = gather(fl.m.as_ptr(), idx, mask);
-                let vjx = gather(v, idx2, mask);
-                let vjy = gather(v.add(1), idx2, mask);
-                let rhoj = gather(fl.rho.as_ptr(), idx, mask);
-                let inv_j = gather(fl.inv_rho.as_ptr(), idx, mask);
-                let vr = _mm512_add_pd(
-                    _mm512_mul_pd(_mm512_sub_pd(vix, vjx), dx),
-                    _mm512_mul_pd(_mm512_sub_pd(viy, vjy), dy),
-                );
-                let mut rho_ij = _mm512_sub_pd(
-                    _mm512_sub_pd(rhoi, rhoj),
-                    _mm512_add_pd(_mm512_mul_pd(ghx, dx), _mm512_mul_pd(ghy, dy)),
-                );
-                if c.renormalised {
-                    let gx = _mm512_add_pd(gix, gather(grad, idx2, mask));
-                    let gy = _mm512_add_pd(giy, gather(grad.add(1), idx2, mask));
-                    let gr = _mm512_add_pd(_mm512_mul_pd(gx, dx), _mm512_mul_pd(gy, dy));
-                    rho_ij = _mm512_sub_pd(rho_ij, _mm512_mul_pd(half, gr));
-                }
-                let a = _mm512_mul_pd(fw, vr);
-                let b = _mm512_mul_pd(_mm512_mul_pd(delta2, rho_ij), fw);
-                let d = _mm512_mul_pd(mj, _mm512_add_pd(a, _mm512_mul_pd(b, inv_j)));
-                acc = _mm512_add_pd(acc, _mm512_maskz_mov_pd(mask, d));
-                let oj = gather(o, loc, mask);
-                let e = _mm512_mul_pd(mi, _mm512_sub_pd(a, _mm512_mul_pd(b, inv_i)));
-                _mm512_mask_i32scatter_pd::<8>(o, mask, loc, _mm512_add_pd(oj, e));
-            }
-            k0 += 8;
-        }
-        let mut out8 = [0.0; LANES];
-        // SAFETY: out8 holds 8 f64.
-        unsafe { _mm512_storeu_pd(out8.as_mut_ptr(), acc) };
-        out8
     }
 
     /// 8 pairs from `k0` of a cache segment: their indices (lanes below
