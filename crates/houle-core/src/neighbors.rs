@@ -689,11 +689,11 @@ mod tests {
                 });
             }
             pairs.sort_unstable();
+            // every pair i < j of the full search, coincident points left out
             let mut want = Vec::new();
-            for i in 0..sorted.len() {
-                for j in i + 1..sorted.len() {
-                    let r2 = (sorted[i] - sorted[j]).length_squared();
-                    if r2 > 0.0 && r2 < radius * radius {
+            for (i, &p) in sorted.iter().enumerate() {
+                for j in brute_force_neighbors(p, &sorted, radius, None) {
+                    if j > i && sorted[j] != p {
                         want.push((i, j));
                     }
                 }

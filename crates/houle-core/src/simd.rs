@@ -182,15 +182,28 @@ pub struct ContinuityI {
 /// et al. 2019, or the renormalised one of Antuono et al. 2010).
 #[inline]
 pub fn continuity_lanes(nb: &NeighborList, fl: FluidView<'_>, c: &ContinuityI) -> [Real; LANES] {
+    continuity_sum(nb, fl, c, None)
+}
+
+/// [`continuity_lanes`] or [`continuity_pairs`]: the lane sums, and with
+/// a `mirror` the mirrored terms added to its particles.
+#[inline]
+fn continuity_sum(
+    nb: &NeighborList,
+    fl: FluidView<'_>,
+    c: &ContinuityI,
+    mirror: Option<Mirror<'_, Real>>,
+) -> [Real; LANES] {
     fl.check(nb, false, c.renormalised);
+    let window = mirror.as_ref().map_or(0, |m| m.check(nb));
     #[cfg(target_arch = "x86_64")]
     {
-        if avx512() && nb.bound < GATHER_LIMIT {
+        if avx512() && nb.bound < GATHER_LIMIT && window < GATHER_LIMIT {
             // SAFETY: AVX-512F is present; the indices were checked above.
-            return unsafe { x86::continuity_lanes_avx512(nb, fl, c) };
+            return unsafe { x86::continuity_avx512(nb, fl, c, mirror) };
         }
     }
-    continuity_lanes_portable(nb, fl, c)
+    continuity_portable(nb, fl, c, mirror)
 }
 
 /// The portable path of [`continuity_lanes`], operation for operation the
@@ -201,11 +214,26 @@ pub fn continuity_lanes_portable(
     fl: FluidView<'_>,
     c: &ContinuityI,
 ) -> [Real; LANES] {
+    continuity_portable(nb, fl, c, None)
+}
+
+/// The portable path of [`continuity_sum`] (each `j` gets one update per
+/// call, so the order of the updates does not matter).
+#[inline(always)]
+fn continuity_portable(
+    nb: &NeighborList,
+    fl: FluidView<'_>,
+    c: &ContinuityI,
+    mut mirror: Option<Mirror<'_, Real>>,
+) -> [Real; LANES] {
     let n = nb.len;
     let mut acc = [0.0; LANES];
     for k in 0..n {
-        let (_, mj, a, b, inv_j) = continuity_term(nb, fl, c, k);
+        let (j, mj, a, b, inv_j) = continuity_term(nb, fl, c, k);
         acc[k % LANES] += mj * (a + b * inv_j);
+        if let Some(m) = &mut mirror {
+            m.out[j - m.base] += m.pi.mi * (a - b * m.pi.inv_i);
+        }
     }
     pad_lanes(&mut acc, n);
     acc
@@ -275,15 +303,28 @@ pub fn momentum_lanes(
     fl: FluidView<'_>,
     c: &MomentumI,
 ) -> ([Real; LANES], [Real; LANES]) {
+    momentum_sum(nb, fl, c, None)
+}
+
+/// [`momentum_lanes`] or [`momentum_pairs`]: the lane sums, and with a
+/// `mirror` the mirrored terms subtracted from its particles.
+#[inline]
+fn momentum_sum(
+    nb: &NeighborList,
+    fl: FluidView<'_>,
+    c: &MomentumI,
+    mirror: Option<Mirror<'_, Vec2>>,
+) -> ([Real; LANES], [Real; LANES]) {
     fl.check(nb, true, false);
+    let window = mirror.as_ref().map_or(0, |m| m.check(nb));
     #[cfg(target_arch = "x86_64")]
     {
-        if avx512() && nb.bound < GATHER_LIMIT {
+        if avx512() && nb.bound < GATHER_LIMIT && window < GATHER_LIMIT {
             // SAFETY: AVX-512F is present; the indices were checked above.
-            return unsafe { x86::momentum_lanes_avx512(nb, fl, c) };
+            return unsafe { x86::momentum_avx512(nb, fl, c, mirror) };
         }
     }
-    momentum_lanes_portable(nb, fl, c)
+    momentum_portable(nb, fl, c, mirror)
 }
 
 /// The portable path of [`momentum_lanes`], operation for operation the
@@ -294,12 +335,28 @@ pub fn momentum_lanes_portable(
     fl: FluidView<'_>,
     c: &MomentumI,
 ) -> ([Real; LANES], [Real; LANES]) {
+    momentum_portable(nb, fl, c, None)
+}
+
+/// The portable path of [`momentum_sum`].
+#[inline(always)]
+fn momentum_portable(
+    nb: &NeighborList,
+    fl: FluidView<'_>,
+    c: &MomentumI,
+    mut mirror: Option<Mirror<'_, Vec2>>,
+) -> ([Real; LANES], [Real; LANES]) {
     let n = nb.len;
     let (mut ax, mut ay) = ([0.0; LANES], [0.0; LANES]);
     for k in 0..n {
-        let (_, mj, tx, ty) = momentum_term(nb, fl, c, k);
+        let (j, mj, tx, ty) = momentum_term(nb, fl, c, k);
         ax[k % LANES] += mj * tx;
         ay[k % LANES] += mj * ty;
+        if let Some(m) = &mut mirror {
+            let o = &mut m.out[j - m.base];
+            o.x -= m.pi.mi * tx;
+            o.y -= m.pi.mi * ty;
+        }
     }
     pad_lanes(&mut ax, n);
     pad_lanes(&mut ay, n);
@@ -343,17 +400,30 @@ pub struct PairI {
     pub inv_i: Real,
 }
 
-/// Check that every neighbour `j` of a forward block lies in
-/// `base..base + len` (the rows a pair-once call may write).
-#[inline(always)]
-fn check_window(nb: &NeighborList, base: usize, len: usize) {
-    for &j in nb.js() {
-        let j = j as usize;
-        assert!(
-            j >= base && j < base + len,
-            "neighbour {j} outside {base}..{}",
-            base + len
-        );
+/// Where the pair-once loops put the mirrored terms: `out[j − base]`
+/// for neighbour `j`, scaled by particle `i`'s `pi`.
+struct Mirror<'a, T> {
+    pi: PairI,
+    out: &'a mut [T],
+    base: usize,
+}
+
+impl<T> Mirror<'_, T> {
+    /// Check that every neighbour `j` of the block lies in
+    /// `base..base + out.len()` (the rows a pair-once call may write);
+    /// returns `out.len()`.
+    #[inline(always)]
+    fn check(&self, nb: &NeighborList) -> usize {
+        let (base, len) = (self.base, self.out.len());
+        for &j in nb.js() {
+            let j = j as usize;
+            assert!(
+                j >= base && j < base + len,
+                "neighbour {j} outside {base}..{}",
+                base + len
+            );
+        }
+        len
     }
 }
 
@@ -361,10 +431,10 @@ fn check_window(nb: &NeighborList, base: usize, len: usize) {
 /// ([`crate::neighbors::Grid::fold_forward_lists`]), each pair once:
 /// with `T_ij = L v_ij − S x_ij` (`S = ((p_i + p_j)/(ρ_i ρ_j) − Π_ij) f`,
 /// `L = ν (1/ρ_i + 1/ρ_j) r² f/(r² + η²)`, `f` = ∂W/∂r / r in `nb.f`),
-/// returns the lane sums of `m_j T_ij` (the acceleration of `i`) and
-/// subtracts `m_i T_ij` from `out[j − base]` (Newton's third law: the
-/// same term, mirrored, for `j`). Panics if a neighbour is outside
-/// `base..base + out.len()`.
+/// returns the lane sums of `m_j T_ij` (the acceleration of `i`, as
+/// [`momentum_lanes`]) and subtracts `m_i T_ij` from `out[j − base]`
+/// (Newton's third law: the same term, mirrored, for `j`). Panics if a
+/// neighbour is outside `base..base + out.len()`.
 #[inline]
 pub fn momentum_pairs(
     nb: &NeighborList,
@@ -374,43 +444,7 @@ pub fn momentum_pairs(
     out: &mut [Vec2],
     base: usize,
 ) -> ([Real; LANES], [Real; LANES]) {
-    fl.check(nb, true, false);
-    check_window(nb, base, out.len());
-    #[cfg(target_arch = "x86_64")]
-    {
-        if avx512() && nb.bound < GATHER_LIMIT && out.len() < GATHER_LIMIT {
-            // SAFETY: AVX-512F is present; the indices were checked above.
-            return unsafe { x86::momentum_pairs_avx512(nb, fl, c, pi, out, base) };
-        }
-    }
-    momentum_pairs_portable(nb, fl, c, pi, out, base)
-}
-
-/// The portable path of [`momentum_pairs`], operation for operation the
-/// same as the AVX-512 one (each `j` gets one update per call, so the
-/// order of the updates does not matter).
-#[inline(always)]
-pub fn momentum_pairs_portable(
-    nb: &NeighborList,
-    fl: FluidView<'_>,
-    c: &MomentumI,
-    pi: &PairI,
-    out: &mut [Vec2],
-    base: usize,
-) -> ([Real; LANES], [Real; LANES]) {
-    let n = nb.len;
-    let (mut ax, mut ay) = ([0.0; LANES], [0.0; LANES]);
-    for k in 0..n {
-        let (j, mj, tx, ty) = momentum_term(nb, fl, c, k);
-        ax[k % LANES] += mj * tx;
-        ay[k % LANES] += mj * ty;
-        let o = &mut out[j - base];
-        o.x -= pi.mi * tx;
-        o.y -= pi.mi * ty;
-    }
-    pad_lanes(&mut ax, n);
-    pad_lanes(&mut ay, n);
-    (ax, ay)
+    momentum_sum(nb, fl, c, Some(Mirror { pi: *pi, out, base }))
 }
 
 /// The fluid–fluid density rate of a block of forward neighbours, each
@@ -427,38 +461,7 @@ pub fn continuity_pairs(
     out: &mut [Real],
     base: usize,
 ) -> [Real; LANES] {
-    fl.check(nb, false, c.renormalised);
-    check_window(nb, base, out.len());
-    #[cfg(target_arch = "x86_64")]
-    {
-        if avx512() && nb.bound < GATHER_LIMIT && out.len() < GATHER_LIMIT {
-            // SAFETY: AVX-512F is present; the indices were checked above.
-            return unsafe { x86::continuity_pairs_avx512(nb, fl, c, pi, out, base) };
-        }
-    }
-    continuity_pairs_portable(nb, fl, c, pi, out, base)
-}
-
-/// The portable path of [`continuity_pairs`], operation for operation the
-/// same as the AVX-512 one.
-#[inline(always)]
-pub fn continuity_pairs_portable(
-    nb: &NeighborList,
-    fl: FluidView<'_>,
-    c: &ContinuityI,
-    pi: &PairI,
-    out: &mut [Real],
-    base: usize,
-) -> [Real; LANES] {
-    let n = nb.len;
-    let mut acc = [0.0; LANES];
-    for k in 0..n {
-        let (j, mj, a, b, inv_j) = continuity_term(nb, fl, c, k);
-        acc[k % LANES] += mj * (a + b * inv_j);
-        out[j - base] += pi.mi * (a - b * pi.inv_i);
-    }
-    pad_lanes(&mut acc, n);
-    acc
+    continuity_sum(nb, fl, c, Some(Mirror { pi: *pi, out, base }))
 }
 
 /// `out[l] = Σ_k (v_i − v_{j_k})·g_k` over the pairs `(js, gs)` of each
@@ -684,66 +687,43 @@ mod x86 {
         }
     }
 
-    /// [`continuity_lanes`] with AVX-512F: 8 neighbours per iteration.
+    /// [`continuity_sum`](super::continuity_sum) with AVX-512F: 8
+    /// neighbours per iteration; with a mirror, its terms gathered,
+    /// updated and scattered back (the 8 indices of an iteration are
+    /// distinct, so the scatter has no conflict).
     ///
     /// # Safety
     /// AVX-512F; every index of the block is below the arrays' lengths,
-    /// which are below `GATHER_LIMIT` (signed 32-bit gather offsets).
+    /// which are below `GATHER_LIMIT` (signed 32-bit gather offsets), and
+    /// inside the mirror's window, shorter than `GATHER_LIMIT`.
     #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn continuity_lanes_avx512(
+    pub(super) unsafe fn continuity_avx512(
         nb: &NeighborList,
         fl: FluidView<'_>,
         c: &ContinuityI,
+        mirror: Option<Mirror<'_, Real>>,
     ) -> [Real; LANES] {
         let cv = continuity_v(c);
-        let mut acc = _mm512_setzero_pd();
-        let mut k0 = 0;
-        while k0 < nb.len {
-            // SAFETY: k0 < len, and the caller's contract.
-            let (_, mask, [mj, a, b, inv_j]) = unsafe { continuity_terms(nb, fl, c, &cv, k0) };
-            let d = _mm512_mul_pd(mj, _mm512_add_pd(a, _mm512_mul_pd(b, inv_j)));
-            acc = _mm512_add_pd(acc, _mm512_maskz_mov_pd(mask, d));
-            k0 += 8;
-        }
-        let mut out = [0.0; LANES];
-        // SAFETY: out holds 8 f64.
-        unsafe { _mm512_storeu_pd(out.as_mut_ptr(), acc) };
-        out
-    }
-
-    /// [`continuity_pairs`] with AVX-512F: 8 neighbours per iteration, the
-    /// mirrored terms gathered, updated and scattered back (the 8 indices
-    /// of an iteration are distinct, so the scatter has no conflict).
-    ///
-    /// # Safety
-    /// As [`continuity_lanes_avx512`], and every index of the block in
-    /// `base..base + out.len()`, below `GATHER_LIMIT`.
-    #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn continuity_pairs_avx512(
-        nb: &NeighborList,
-        fl: FluidView<'_>,
-        c: &ContinuityI,
-        pi: &PairI,
-        out: &mut [Real],
-        base: usize,
-    ) -> [Real; LANES] {
-        let cv = continuity_v(c);
-        let (mi, inv_i) = (_mm512_set1_pd(pi.mi), _mm512_set1_pd(pi.inv_i));
-        let o = out.as_mut_ptr();
-        let shift = _mm256_set1_epi32(base as i32);
+        let mirror = mirror.map(|m| {
+            let set = _mm512_set1_pd;
+            let shift = _mm256_set1_epi32(m.base as i32);
+            (set(m.pi.mi), set(m.pi.inv_i), m.out.as_mut_ptr(), shift)
+        });
         let mut acc = _mm512_setzero_pd();
         let mut k0 = 0;
         while k0 < nb.len {
             // SAFETY: k0 < len, and the caller's contract: the local
-            // indices j − base are below out.len().
+            // indices j − base are below the mirror's length.
             unsafe {
                 let (idx, mask, [mj, a, b, inv_j]) = continuity_terms(nb, fl, c, &cv, k0);
                 let d = _mm512_mul_pd(mj, _mm512_add_pd(a, _mm512_mul_pd(b, inv_j)));
                 acc = _mm512_add_pd(acc, _mm512_maskz_mov_pd(mask, d));
-                let loc = _mm256_sub_epi32(idx, shift);
-                let e = _mm512_mul_pd(mi, _mm512_sub_pd(a, _mm512_mul_pd(b, inv_i)));
-                let oj = gather(o, loc, mask);
-                _mm512_mask_i32scatter_pd::<8>(o, mask, loc, _mm512_add_pd(oj, e));
+                if let Some((mi, inv_i, o, shift)) = mirror {
+                    let loc = _mm256_sub_epi32(idx, shift);
+                    let e = _mm512_mul_pd(mi, _mm512_sub_pd(a, _mm512_mul_pd(b, inv_i)));
+                    let oj = gather(o, loc, mask);
+                    _mm512_mask_i32scatter_pd::<8>(o, mask, loc, _mm512_add_pd(oj, e));
+                }
             }
             k0 += 8;
         }
@@ -842,69 +822,45 @@ mod x86 {
         }
     }
 
-    /// [`momentum_lanes`] with AVX-512F: 8 neighbours per iteration.
+    /// [`momentum_sum`](super::momentum_sum) with AVX-512F: as
+    /// [`continuity_avx512`].
     ///
     /// # Safety
-    /// AVX-512F; every index of the block is below the arrays' lengths,
-    /// which are below `GATHER_LIMIT` (signed 32-bit gather offsets).
+    /// As [`continuity_avx512`].
     #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn momentum_lanes_avx512(
+    pub(super) unsafe fn momentum_avx512(
         nb: &NeighborList,
         fl: FluidView<'_>,
         c: &MomentumI,
+        mirror: Option<Mirror<'_, Vec2>>,
     ) -> ([Real; LANES], [Real; LANES]) {
         let cv = momentum_v(c);
+        let mirror = mirror.map(|m| {
+            let shift = _mm256_set1_epi32(m.base as i32);
+            (
+                _mm512_set1_pd(m.pi.mi),
+                m.out.as_mut_ptr() as *mut f64,
+                shift,
+            )
+        });
         let (mut ax, mut ay) = (_mm512_setzero_pd(), _mm512_setzero_pd());
         let mut k0 = 0;
         while k0 < nb.len {
-            // SAFETY: k0 < len, and the caller's contract.
-            let (_, mask, [mj, tx, ty]) = unsafe { momentum_terms(nb, fl, &cv, k0) };
-            ax = _mm512_add_pd(ax, _mm512_maskz_mov_pd(mask, _mm512_mul_pd(mj, tx)));
-            ay = _mm512_add_pd(ay, _mm512_maskz_mov_pd(mask, _mm512_mul_pd(mj, ty)));
-            k0 += 8;
-        }
-        let (mut ox, mut oy) = ([0.0; LANES], [0.0; LANES]);
-        // SAFETY: ox and oy hold 8 f64 each.
-        unsafe {
-            _mm512_storeu_pd(ox.as_mut_ptr(), ax);
-            _mm512_storeu_pd(oy.as_mut_ptr(), ay);
-        }
-        (ox, oy)
-    }
-
-    /// [`momentum_pairs`] with AVX-512F: as [`continuity_pairs_avx512`].
-    ///
-    /// # Safety
-    /// As [`continuity_pairs_avx512`].
-    #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn momentum_pairs_avx512(
-        nb: &NeighborList,
-        fl: FluidView<'_>,
-        c: &MomentumI,
-        pi: &PairI,
-        out: &mut [Vec2],
-        base: usize,
-    ) -> ([Real; LANES], [Real; LANES]) {
-        let cv = momentum_v(c);
-        let mi = _mm512_set1_pd(pi.mi);
-        let o = out.as_mut_ptr() as *mut f64;
-        let shift = _mm256_set1_epi32(base as i32);
-        let (mut ax, mut ay) = (_mm512_setzero_pd(), _mm512_setzero_pd());
-        let mut k0 = 0;
-        while k0 < nb.len {
-            // SAFETY: k0 < len, and the caller's contract; o holds 2 f64
-            // per local index.
+            // SAFETY: as in continuity_avx512; o holds 2 f64 per local
+            // index.
             unsafe {
                 let (idx, mask, [mj, tx, ty]) = momentum_terms(nb, fl, &cv, k0);
                 ax = _mm512_add_pd(ax, _mm512_maskz_mov_pd(mask, _mm512_mul_pd(mj, tx)));
                 ay = _mm512_add_pd(ay, _mm512_maskz_mov_pd(mask, _mm512_mul_pd(mj, ty)));
-                let loc2 = _mm256_slli_epi32::<1>(_mm256_sub_epi32(idx, shift));
-                let ox = gather(o, loc2, mask);
-                let oy = gather(o.add(1), loc2, mask);
-                let nx = _mm512_sub_pd(ox, _mm512_mul_pd(mi, tx));
-                let ny = _mm512_sub_pd(oy, _mm512_mul_pd(mi, ty));
-                _mm512_mask_i32scatter_pd::<8>(o, mask, loc2, nx);
-                _mm512_mask_i32scatter_pd::<8>(o.add(1), mask, loc2, ny);
+                if let Some((mi, o, shift)) = mirror {
+                    let loc2 = _mm256_slli_epi32::<1>(_mm256_sub_epi32(idx, shift));
+                    let ox = gather(o, loc2, mask);
+                    let oy = gather(o.add(1), loc2, mask);
+                    let nx = _mm512_sub_pd(ox, _mm512_mul_pd(mi, tx));
+                    let ny = _mm512_sub_pd(oy, _mm512_mul_pd(mi, ty));
+                    _mm512_mask_i32scatter_pd::<8>(o, mask, loc2, nx);
+                    _mm512_mask_i32scatter_pd::<8>(o.add(1), mask, loc2, ny);
+                }
             }
             k0 += 8;
         }

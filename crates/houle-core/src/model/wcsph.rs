@@ -382,18 +382,12 @@ impl Wcsph {
             domain,
         };
         if self.pairs_once && grid.forward_ready() {
-            // fluid pairs once each (Newton's third law), rows in two
-            // phases; then the walls per particle
-            let drho = &mut fluid.drho;
-            par::rows_two_phase(
-                drho,
-                grid.rows(),
-                |r| grid.row_start(r),
-                |r, out| NeighborList::with(|nb| continuity_row(&ctx, nb, r, out)),
+            pairs_once(
+                grid,
+                &mut fluid.drho,
+                |r, nb, out| continuity_row(&ctx, nb, r, out),
+                |i, d, nb| continuity_at(&ctx, nb, i, d, true),
             );
-            par::for_each(drho, |i, d| {
-                *d = NeighborList::with(|nb| continuity_at(&ctx, nb, i, *d, true));
-            });
         } else {
             par::fill(&mut fluid.drho, |i| {
                 NeighborList::with(|nb| continuity_at(&ctx, nb, i, 0.0, false))
@@ -430,16 +424,12 @@ impl Wcsph {
             domain,
         };
         if self.pairs_once && grid.forward_ready() {
-            let a = &mut fluid.a;
-            par::rows_two_phase(
-                a,
-                grid.rows(),
-                |r| grid.row_start(r),
-                |r, out| NeighborList::with(|nb| momentum_row(&ctx, nb, r, out)),
+            pairs_once(
+                grid,
+                &mut fluid.a,
+                |r, nb, out| momentum_row(&ctx, nb, r, out),
+                |i, a, nb| momentum_at(&ctx, nb, i, a, true),
             );
-            par::for_each(a, |i, a| {
-                *a = NeighborList::with(|nb| momentum_at(&ctx, nb, i, *a, true));
-            });
         } else {
             par::fill(&mut fluid.a, |i| {
                 NeighborList::with(|nb| momentum_at(&ctx, nb, i, Vec2::ZERO, false))
@@ -491,6 +481,25 @@ impl Wcsph {
         }
         dt
     }
+}
+
+/// A pass with its fluid pairs evaluated once each (Newton's third law):
+/// `row(r, list, out)` adds the pairs of cell row `r` into its rows of
+/// `out` (rows in the two phases of [`par::rows_two_phase`]), then
+/// `finish(i, value, list)` adds what is summed per particle (the walls).
+fn pairs_once<T: Copy + Send + Sync>(
+    grid: &Grid,
+    out: &mut [T],
+    row: impl Fn(usize, &mut NeighborList, &mut [T]) + Sync,
+    finish: impl Fn(usize, T, &mut NeighborList) -> T + Sync + Send,
+) {
+    par::rows_two_phase(
+        out,
+        grid.rows(),
+        |r| grid.row_start(r),
+        |r, o| NeighborList::with(|nb| row(r, nb, o)),
+    );
+    par::for_each(out, |i, v| *v = NeighborList::with(|nb| finish(i, *v, nb)));
 }
 
 /// What the per-particle bodies of the continuity and momentum passes read.
