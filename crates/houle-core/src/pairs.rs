@@ -16,18 +16,24 @@
 //! filled by one task: one grid sweep (no count sweep before it), any
 //! number of threads giving the same lists, and the blocks' storage reused
 //! from one build to the next (with 1/8 to spare: no allocation while the
-//! lists keep about their size).
+//! lists keep about their size). Inside a block the lists of each
+//! [`SLICE`] of 8 consecutive particles are interleaved (entry `k` of
+//! particle `l` at `8k + l`, the shorter lists padded with index 0 and
+//! gradient 0), so that the solver loops run the 8 particles in the 8 lanes
+//! of a vector, entry by entry, with no horizontal sums; the padding is
+//! about 7 % of the entries in the dam break.
 //!
 //! Values are stored in single precision ([`Grad32`], `f32`), computed in
-//! double and widened back on reading (exactly): 16 bytes per pair (a
+//! double and widened back on reading (exactly): 16 bytes per entry (a
 //! `u32` index, two `f32` gradient components and an `f32` kernel value),
-//! about 450 bytes per particle at h = 1.5·dx (28 neighbours), 500 with
-//! the spare capacity. The pressure
-//! iterations stream these lists; their rounding (a relative 6·10⁻⁸) is far
+//! about 480 bytes per particle at h = 1.5·dx (28 neighbours and the
+//! padding), 540 with the spare capacity. The pressure iterations stream
+//! the indices and gradients; their rounding (a relative 6·10⁻⁸) is far
 //! below the solvers' tolerances (10⁻³ of ρ0).
 
-use crate::neighbors::{Grid, NeighborList};
-use crate::{Real, Vec2, par};
+use crate::kernel::Kernel;
+use crate::neighbors::{Grid, LIST_CAP, NeighborList};
+use crate::{Real, Vec2, par, simd};
 
 /// Particles per block of lists.
 pub const BLOCK: usize = 256;
@@ -59,44 +65,76 @@ impl Grad32 {
     }
 }
 
-/// The pairs of one particle: neighbour indices, weighted gradients (empty
-/// for [`PairCache::wall_side`]) and kernel values, of equal lengths.
+/// Particles per slice: the lists of a slice's particles are interleaved,
+/// entry `k` of its particle `l` at `k·SLICE + l` of the slice's storage,
+/// each list padded to the slice's longest with index 0, gradient 0 and
+/// kernel value 0. The solver loops ([`crate::simd::block_rate`],
+/// [`crate::simd::block_apply`]) then run a slice's particles in the 8
+/// lanes of a vector, entry by entry, with no horizontal sums.
+pub const SLICE: usize = 8;
+
+/// The pairs of one particle: neighbour indices, weighted gradients (none
+/// for [`PairCache::wall_side`]) and kernel values, `len` of each, every
+/// [`SLICE`]-th entry of the slices below.
 #[derive(Clone, Copy, Debug)]
 pub struct Pairs<'a> {
-    /// Neighbour indices.
-    pub j: &'a [u32],
-    /// Weighted gradients `s_j ∇_i W(x_ij)`.
-    pub g: &'a [Grad32],
-    /// Kernel values `W(r_ij)`.
-    pub w: &'a [f32],
+    j: &'a [u32],
+    g: &'a [Grad32],
+    w: &'a [f32],
+    len: usize,
 }
 
 impl Pairs<'_> {
+    /// Number of pairs.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+    /// Whether there is no pair.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+    /// Neighbour indices.
+    #[inline]
+    pub fn indices(&self) -> impl Iterator<Item = usize> + '_ {
+        self.j
+            .iter()
+            .step_by(SLICE)
+            .take(self.len)
+            .map(|&j| j as usize)
+    }
     /// `(j, W(r_ij))` of every pair.
     #[inline]
     pub fn kernel(&self) -> impl Iterator<Item = (usize, Real)> + '_ {
         self.j
             .iter()
-            .zip(self.w)
+            .step_by(SLICE)
+            .zip(self.w.iter().step_by(SLICE))
+            .take(self.len)
             .map(|(&j, &w)| (j as usize, Real::from(w)))
     }
-    /// `(j, g_ij)` of every pair.
+    /// `(j, g_ij)` of every pair (none for lists without gradients).
     #[inline]
     pub fn grads(&self) -> impl Iterator<Item = (usize, Vec2)> + '_ {
         self.j
             .iter()
-            .zip(self.g)
+            .step_by(SLICE)
+            .zip(self.g.iter().step_by(SLICE))
+            .take(self.len)
             .map(|(&j, g)| (j as usize, g.get()))
     }
 }
 
 /// The fluid pair lists of a block of [`BLOCK`] consecutive particles
-/// (fewer in the last block): particle `l`'s pairs are
-/// `j[start[l]..start[l + 1]]`, `g` likewise.
+/// (fewer in the last block), in slices of [`SLICE`] particles: slice `s`
+/// holds `j[off[s]..off[s + 1]]` (a multiple of `SLICE` long), its
+/// particle `l`'s entry `k` at `off[s] + k·SLICE + l`, padded with index
+/// 0 and gradient 0; `g` likewise.
 #[derive(Clone, Copy, Debug)]
 pub struct BlockPairs<'a> {
-    /// Segment offsets, one more than the particles.
-    pub start: &'a [u32],
+    /// Slice offsets, one more than the slices.
+    pub off: &'a [u32],
     /// Neighbour indices.
     pub j: &'a [u32],
     /// Weighted gradients.
@@ -104,25 +142,70 @@ pub struct BlockPairs<'a> {
 }
 
 impl<'a> BlockPairs<'a> {
-    /// The pairs of each particle of the block in turn: `(indices,
-    /// gradients)`. Panics if a segment is out of `j` or `g`.
+    /// The slices in turn: `(indices, gradients)`, each `SLICE` times the
+    /// slice's longest list. Panics if an offset is out of `j` or `g`.
     #[inline]
-    pub fn segments(self) -> impl Iterator<Item = (&'a [u32], &'a [Grad32])> {
-        self.start.windows(2).map(move |w| {
+    pub fn slices(self) -> impl Iterator<Item = (&'a [u32], &'a [Grad32])> {
+        self.off.windows(2).map(move |w| {
             let (s, e) = (w[0] as usize, w[1] as usize);
             (&self.j[s..e], &self.g[s..e])
         })
     }
 }
 
-/// The lists of [`BLOCK`] consecutive points.
+/// The lists of [`BLOCK`] consecutive points, in slices (see
+/// [`BlockPairs`]), and the scratch lists of the slice being built.
 #[derive(Clone, Debug, Default)]
 struct Block {
-    /// Pairs of the block's point `l`: `start[l]..start[l + 1]`.
-    start: Vec<u32>,
+    /// Slice offsets into `j`, `g`, `w`.
+    off: Vec<u32>,
+    /// Pairs of each point.
+    count: Vec<u32>,
     j: Vec<u32>,
     g: Vec<Grad32>,
     w: Vec<f32>,
+    /// One slice's lists one after the other, while it is built.
+    tmp_start: Vec<u32>,
+    tmp_j: Vec<u32>,
+    tmp_g: Vec<Grad32>,
+    tmp_w: Vec<f32>,
+}
+
+impl Block {
+    /// Interleave the scratch lists of the slice's `m` points into the
+    /// storage, each padded to the longest (gradients too where
+    /// `with_grad`).
+    fn push_slice(&mut self, m: usize, with_grad: bool) {
+        let t = &self.tmp_start;
+        let width = (0..m).map(|l| t[l + 1] - t[l]).max().unwrap_or(0) as usize;
+        let base = self.j.len();
+        let end = base + width * SLICE;
+        self.j.resize(end, 0);
+        self.w.resize(end, 0.0);
+        if with_grad {
+            self.g.resize(end, Grad32::default());
+        }
+        for l in 0..m {
+            let (s, e) = (t[l] as usize, t[l + 1] as usize);
+            self.count.push((e - s) as u32);
+            let lane = (base + l).min(end)..end;
+            let dst = self.j[lane.clone()].iter_mut().step_by(SLICE);
+            for (d, &v) in dst.zip(&self.tmp_j[s..e]) {
+                *d = v;
+            }
+            let dst = self.w[lane.clone()].iter_mut().step_by(SLICE);
+            for (d, &v) in dst.zip(&self.tmp_w[s..e]) {
+                *d = v;
+            }
+            if with_grad {
+                let dst = self.g[lane].iter_mut().step_by(SLICE);
+                for (d, &v) in dst.zip(&self.tmp_g[s..e]) {
+                    *d = v;
+                }
+            }
+        }
+        self.off.push(end as u32);
+    }
 }
 
 /// Make the capacity of the empty `v` at least `want` and at most 1.5
@@ -134,6 +217,73 @@ fn fit<T>(v: &mut Vec<T>, want: usize) {
     v.reserve_exact(want);
 }
 
+/// The lists of block `b` (see [`Lists::build`]).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn build_block(
+    blk: &mut Block,
+    b: usize,
+    grid: &Grid,
+    x: &[Vec2],
+    pts: &[Vec2],
+    k: &Kernel,
+    scale: Real,
+    weights: Option<&[Real]>,
+) {
+    let n = x.len();
+    let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+    // room for the last build's pairs and a margin, so that the lists
+    // grow rarely and hold little spare capacity (a first build grows
+    // them by doubling; the next one trims that)
+    let last = blk.j.len();
+    let want = last + last / 8 + 64;
+    blk.off.clear();
+    blk.count.clear();
+    blk.j.clear();
+    blk.g.clear();
+    blk.w.clear();
+    fit(&mut blk.j, want);
+    fit(&mut blk.w, want);
+    if weights.is_some() {
+        fit(&mut blk.g, want);
+    }
+    blk.off.push(0);
+    NeighborList::with(|nb| {
+        for s0 in (lo..hi).step_by(SLICE) {
+            let m = SLICE.min(hi - s0);
+            blk.tmp_start.clear();
+            blk.tmp_j.clear();
+            blk.tmp_g.clear();
+            blk.tmp_w.clear();
+            blk.tmp_start.push(0);
+            for &xi in &x[s0..s0 + m] {
+                grid.fold_neighbor_lists(xi, pts, nb, (), |(), nb| {
+                    let len = nb.len();
+                    let (mut r, mut w) = ([0.0; LIST_CAP], [0.0; LIST_CAP]);
+                    for (r, &r2) in r[..len].iter_mut().zip(&nb.r2[..len]) {
+                        *r = r2.sqrt();
+                    }
+                    k.values(&r[..len], &mut w[..len]);
+                    blk.tmp_j.extend_from_slice(nb.js());
+                    blk.tmp_w
+                        .extend(w[..len].iter().map(|&w| (w * scale) as f32));
+                    if let Some(s) = weights {
+                        k.grad_factors_at(&r[..len], &mut nb.f[..len]);
+                        let (js, f) = (nb.js(), &nb.f[..len]);
+                        blk.tmp_g.extend(
+                            (0..len).map(|e| {
+                                Grad32::new(nb.x_ij(e) * (f[e] * scale * s[js[e] as usize]))
+                            }),
+                        );
+                    }
+                });
+                blk.tmp_start.push(blk.tmp_j.len() as u32);
+            }
+            blk.push_slice(m, weights.is_some());
+        }
+    });
+}
+
 /// Neighbour lists of a set of points among another, in blocks.
 #[derive(Clone, Debug, Default)]
 struct Lists {
@@ -143,75 +293,44 @@ struct Lists {
 
 impl Lists {
     /// The neighbours of every point of `x` among `pts` (sorted into
-    /// `grid`, `0 < r < radius`): index, `grad(j, x_ij, r)` when
-    /// `with_grad`, and `w(r)`.
-    fn build<G, K>(&mut self, grid: &Grid, x: &[Vec2], pts: &[Vec2], grad: Option<&G>, w: &K)
-    where
-        G: Fn(usize, Vec2, Real) -> Vec2 + Sync,
-        K: Fn(Real) -> Real + Sync,
-    {
+    /// `grid`, `0 < r < radius`): index, `scale·W(r)` and, with weights
+    /// `s`, the gradient `scale·s_j ∇_i W(x_ij)`. The kernel values and
+    /// gradients of each neighbour block in loops without branches,
+    /// compiled for AVX-512 where the CPU has it ([`simd::dispatch`]).
+    fn build(
+        &mut self,
+        grid: &Grid,
+        x: &[Vec2],
+        pts: &[Vec2],
+        k: &Kernel,
+        scale: Real,
+        weights: Option<&[Real]>,
+    ) {
         let n = x.len();
         self.n = n;
         self.blocks.resize_with(n.div_ceil(BLOCK), Block::default);
         par::for_each_coarse(&mut self.blocks, |b, blk| {
-            let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
-            // room for the last build's pairs and a margin, so that the
-            // lists grow rarely and hold little spare capacity (a first
-            // build grows them by doubling; the next one trims that)
-            let last = blk.j.len();
-            let want = last + last / 8 + 64;
-            blk.start.clear();
-            blk.j.clear();
-            blk.g.clear();
-            blk.w.clear();
-            fit(&mut blk.j, want);
-            fit(&mut blk.w, want);
-            if grad.is_some() {
-                fit(&mut blk.g, want);
-            }
-            blk.start.push(0);
-            NeighborList::with(|nb| {
-                for &xi in &x[lo..hi] {
-                    grid.fold_neighbor_lists(xi, pts, nb, (), |(), nb| {
-                        let len = nb.len();
-                        // the distances first (a loop the compiler
-                        // vectorises), then whole-block extends (one
-                        // capacity check each)
-                        for e in 0..len {
-                            nb.f[e] = nb.r2[e].sqrt();
-                        }
-                        let (js, r) = (nb.js(), &nb.f[..len]);
-                        blk.j.extend_from_slice(js);
-                        blk.w.extend(r.iter().map(|&r| w(r) as f32));
-                        if let Some(grad) = grad {
-                            blk.g.extend(
-                                (0..len)
-                                    .map(|e| Grad32::new(grad(js[e] as usize, nb.x_ij(e), r[e]))),
-                            );
-                        }
-                    });
-                    blk.start.push(blk.j.len() as u32);
-                }
-            });
+            simd::dispatch(|| build_block(blk, b, grid, x, pts, k, scale, weights));
         });
     }
 
     #[inline(always)]
     fn count(&self, i: usize) -> usize {
-        let s = &self.blocks[i / BLOCK].start;
-        let l = i % BLOCK;
-        (s[l + 1] - s[l]) as usize
+        self.blocks[i / BLOCK].count[i % BLOCK] as usize
     }
 
     #[inline(always)]
     fn get(&self, i: usize) -> Pairs<'_> {
         let blk = &self.blocks[i / BLOCK];
         let l = i % BLOCK;
-        let (s, e) = (blk.start[l] as usize, blk.start[l + 1] as usize);
+        let (s, lane) = (l / SLICE, l % SLICE);
+        let e = blk.off[s + 1] as usize;
+        let a = (blk.off[s] as usize + lane).min(e);
         Pairs {
-            j: &blk.j[s..e],
-            g: if blk.g.is_empty() { &[] } else { &blk.g[s..e] },
-            w: &blk.w[s..e],
+            j: &blk.j[a..e],
+            g: if blk.g.is_empty() { &[] } else { &blk.g[a..e] },
+            w: &blk.w[a..e],
+            len: blk.count[l] as usize,
         }
     }
 }
@@ -227,13 +346,13 @@ pub struct PairCache {
     side: Lists,
 }
 
-/// What a weighted pair gradient is made of: `grad(x_ij, r)` (1/m³, for
-/// `0 < r`) times the weight of the neighbour; and the kernel `w(r)`.
-pub struct PairWeights<'a, G: Fn(Vec2, Real) -> Vec2 + Sync, K: Fn(Real) -> Real + Sync> {
-    /// `∇_i W(x_ij)` for `x_ij` at distance `r > 0`.
-    pub grad: G,
-    /// `W(r)`.
-    pub w: K,
+/// What the pair values are made of: the kernel, a factor on all of them
+/// (a normalisation), and the weights of the gradients.
+pub struct PairWeights<'a> {
+    /// The kernel.
+    pub kernel: Kernel,
+    /// Factor on every kernel value and gradient.
+    pub scale: Real,
     /// Weight of fluid neighbour `j` (`m_j`, say).
     pub fluid: &'a [Real],
     /// Weight of wall neighbour `b` (`ψ_b`, say).
@@ -243,36 +362,34 @@ pub struct PairWeights<'a, G: Fn(Vec2, Real) -> Vec2 + Sync, K: Fn(Real) -> Real
 impl PairCache {
     /// Find the pairs of the fluid points `x` (sorted into `grid`) with the
     /// fluid (`0 < r < radius`) and with the wall points `bx` (sorted into
-    /// `bgrid`), with their kernel values and weighted gradients. Reuses
-    /// the storage.
-    pub fn build<G: Fn(Vec2, Real) -> Vec2 + Sync, K: Fn(Real) -> Real + Sync>(
+    /// `bgrid`), with their kernel values `scale·W(r)` and weighted
+    /// gradients `scale·s_j ∇_i W(x_ij)`. Reuses the storage.
+    pub fn build(
         &mut self,
         grid: &Grid,
         x: &[Vec2],
         bgrid: &Grid,
         bx: &[Vec2],
-        wt: &PairWeights<'_, G, K>,
+        wt: &PairWeights<'_>,
     ) {
-        let (fw, bw, grad) = (wt.fluid, wt.wall, &wt.grad);
-        let gf = |j: usize, x_ij: Vec2, r: Real| grad(x_ij, r) * fw[j];
-        self.fluid.build(grid, x, x, Some(&gf), &wt.w);
-        let gb = |b: usize, x_ib: Vec2, r: Real| grad(x_ib, r) * bw[b];
-        self.wall.build(bgrid, x, bx, Some(&gb), &wt.w);
+        let (k, s) = (&wt.kernel, wt.scale);
+        self.fluid.build(grid, x, x, k, s, Some(wt.fluid));
+        self.wall.build(bgrid, x, bx, k, s, Some(wt.wall));
     }
 
     /// The fluid neighbours `f` of every wall point of `bx` (`0 < r <
     /// radius`, from the fluid `grid` over `x`) with the kernel value
-    /// `w(r_bf)`: the wall particles' extrapolations (Adami et al. 2012)
-    /// read these.
+    /// `scale·W(r_bf)`: the wall particles' extrapolations (Adami et al.
+    /// 2012) read these.
     pub fn build_wall_side(
         &mut self,
         grid: &Grid,
         x: &[Vec2],
         bx: &[Vec2],
-        w: impl Fn(Real) -> Real + Sync,
+        k: &Kernel,
+        scale: Real,
     ) {
-        let none: Option<&fn(usize, Vec2, Real) -> Vec2> = None;
-        self.side.build(grid, bx, x, none, &w);
+        self.side.build(grid, bx, x, k, scale, None);
     }
 
     /// Number of fluid particles the cache was built for.
@@ -297,7 +414,18 @@ impl PairCache {
     pub fn fluid_block(&self, b: usize) -> BlockPairs<'_> {
         let blk = &self.fluid.blocks[b];
         BlockPairs {
-            start: &blk.start,
+            off: &blk.off,
+            j: &blk.j,
+            g: &blk.g,
+        }
+    }
+
+    /// The wall pairs of block `b`, as [`PairCache::fluid_block`].
+    #[inline]
+    pub fn wall_block(&self, b: usize) -> BlockPairs<'_> {
+        let blk = &self.wall.blocks[b];
+        BlockPairs {
+            off: &blk.off,
             j: &blk.j,
             g: &blk.g,
         }
@@ -358,8 +486,10 @@ mod tests {
         bgrid.mark_sorted();
         let m: Vec<Real> = (0..x.len()).map(|i| 1.0 + i as Real * 0.01).collect();
         let psi: Vec<Real> = (0..bx.len()).map(|i| 2.0 + i as Real * 0.1).collect();
-        let grad = |x_ij: Vec2, r: Real| x_ij * (1.0 / (r + 1.0));
-        let kern = |r: Real| 1.0 / (1.0 + r);
+        let k = Kernel::new(crate::kernel::KernelKind::WendlandC2, 0.5 * r);
+        let scale = 1.01;
+        let grad = |d: Vec2, r: Real, s: Real| d * (k.grad_factor(r) * scale * s);
+        let kern = |r: Real| k.w(r) * scale;
         let mut c = PairCache::default();
         // built twice: the second build reuses the first one's blocks
         for _ in 0..2 {
@@ -369,8 +499,8 @@ mod tests {
                 &bgrid,
                 &bx,
                 &PairWeights {
-                    grad,
-                    w: kern,
+                    kernel: k,
+                    scale,
                     fluid: &m,
                     wall: &psi,
                 },
@@ -379,21 +509,21 @@ mod tests {
         assert_eq!(c.len(), x.len());
         for i in 0..x.len() {
             let p = c.fluid(i);
-            let mut got: Vec<usize> = p.j.iter().map(|&j| j as usize).collect();
+            let mut got: Vec<usize> = p.indices().collect();
             got.sort_unstable();
             let want: Vec<usize> = brute_force_neighbors(x[i], &x, r, None)
                 .into_iter()
                 .filter(|&j| (x[i] - x[j]).length_squared() > 0.0)
                 .collect();
             assert_eq!(got, want, "fluid neighbours of {i}");
-            assert_eq!(c.neighbours(i), want.len() + c.wall(i).j.len());
+            assert_eq!(c.neighbours(i), want.len() + c.wall(i).len());
             for ((j, g), (_, w)) in p.grads().zip(p.kernel()) {
                 let d = x[i] - x[j];
-                assert_eq!(g, Grad32::new(grad(d, d.length()) * m[j]).get());
+                assert_eq!(g, Grad32::new(grad(d, d.length(), m[j])).get());
                 assert_eq!(w, Real::from(kern(d.length()) as f32));
             }
             let p = c.wall(i);
-            let mut got: Vec<usize> = p.j.iter().map(|&w| w as usize).collect();
+            let mut got: Vec<usize> = p.indices().collect();
             got.sort_unstable();
             assert_eq!(
                 got,
@@ -402,14 +532,14 @@ mod tests {
             );
             for (w, g) in p.grads() {
                 let d = x[i] - bx[w];
-                assert_eq!(g, Grad32::new(grad(d, d.length()) * psi[w]).get());
+                assert_eq!(g, Grad32::new(grad(d, d.length(), psi[w])).get());
             }
         }
-        c.build_wall_side(&grid, &x, &bx, kern);
+        c.build_wall_side(&grid, &x, &bx, &k, scale);
         for (b, &p) in bx.iter().enumerate() {
             let side = c.wall_side(b);
-            assert!(side.g.is_empty());
-            let mut got: Vec<usize> = side.j.iter().map(|&f| f as usize).collect();
+            assert_eq!(side.grads().count(), 0);
+            let mut got: Vec<usize> = side.indices().collect();
             got.sort_unstable();
             assert_eq!(
                 got,

@@ -160,6 +160,51 @@ where
     }
 }
 
+/// `out[c] = f(c, a_c, b_c, d_c)` for the chunks `c` of `size` elements of
+/// three arrays of equal length (chunk `c` starts at `c·size`; the last
+/// may be shorter), one task per chunk; `out` is resized to the number of
+/// chunks, its storage reused. The results are in chunk order, whatever
+/// the threads: a sum over them in order is deterministic.
+#[inline]
+pub fn map_chunks3<A, B, D, R, F>(
+    a: &mut [A],
+    b: &mut [B],
+    d: &mut [D],
+    size: usize,
+    out: &mut Vec<R>,
+    f: F,
+) where
+    A: Send,
+    B: Send,
+    D: Send,
+    R: Send,
+    F: Fn(usize, &mut [A], &mut [B], &mut [D]) -> R + Sync + Send,
+{
+    assert!(a.len() == b.len() && b.len() == d.len());
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        a.par_chunks_mut(size)
+            .zip(b.par_chunks_mut(size))
+            .zip(d.par_chunks_mut(size))
+            .enumerate()
+            .map(|(c, ((x, y), z))| f(c, x, y, z))
+            .collect_into_vec(out);
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        out.clear();
+        for (c, ((x, y), z)) in a
+            .chunks_mut(size)
+            .zip(b.chunks_mut(size))
+            .zip(d.chunks_mut(size))
+            .enumerate()
+        {
+            out.push(f(c, x, y, z));
+        }
+    }
+}
+
 /// Call `f(i, &mut a[i], &mut b[i])` for every `i`.
 #[inline]
 pub fn for_each2<A: Send, B: Send, F: Fn(usize, &mut A, &mut B) + Sync + Send>(

@@ -15,7 +15,7 @@
 #![allow(unsafe_code)]
 
 use crate::neighbors::{LIST_CAP, NeighborList};
-use crate::pairs::{BlockPairs, Grad32};
+use crate::pairs::{BlockPairs, Grad32, SLICE};
 use crate::{Real, Vec2};
 
 /// Arrays at least this long take the portable paths: the vectorised ones
@@ -464,40 +464,52 @@ pub fn continuity_pairs(
     continuity_sum(nb, fl, c, Some(Mirror { pi: *pi, out, base }))
 }
 
-/// `out[l] = Σ_k (v_i − v_{j_k})·g_k` over the pairs `(js, gs)` of each
-/// particle `l` of a block of pair lists (its pairs at
-/// `start[l]..start[l + 1]`, its velocity `vi[l]`), in [`LANES`] partial
-/// sums added by [`lane_sum`]: the density rate of a pair cache (DFSPH).
-/// Panics if a segment is out of `js` or `gs`, and (portable path) if an
-/// index is out of `v`; the AVX-512 path leaves such a pair out.
+/// `out[l] = Σ_k (v_i − v_{j_k})·g_k` over the pairs of each particle `l`
+/// of a block of pair lists in slices ([`BlockPairs`]; its velocity
+/// `vi[l]`), the pairs of a slice's particles side by side in the lanes of
+/// a vector and each sum taken in list order: the density rate of a pair
+/// cache (DFSPH). The padding (gradient 0) adds zeros. Panics if a slice
+/// is out of `j` or `g` or not a whole number of entries per particle,
+/// and (portable path) if an index is out of `v`; the AVX-512 path leaves
+/// such a pair out.
 pub fn block_rate(b: BlockPairs<'_>, vi: &[Vec2], v: &[Vec2], out: &mut [Real]) {
-    assert!(b.start.len() == out.len() + 1 && vi.len() == out.len() && b.j.len() == b.g.len());
+    assert!(
+        b.off.len() == out.len().div_ceil(SLICE) + 1
+            && vi.len() == out.len()
+            && b.j.len() == b.g.len()
+    );
     #[cfg(target_arch = "x86_64")]
     {
         if avx512() && v.len() < GATHER_LIMIT {
-            // SAFETY: AVX-512F is present; the function slices js and gs
-            // with bounds checks and reads v only at indices below v.len()
-            // (masked gathers).
+            // SAFETY: AVX-512F is present; the function takes the slices
+            // with bounds checks, checks their lengths and reads v only at
+            // indices below v.len() (masked gathers).
             unsafe { x86::block_rate_avx512(b, vi, v, out) };
             return;
         }
     }
-    for ((js, gs), (o, &vi)) in b.segments().zip(out.iter_mut().zip(vi)) {
-        let mut acc = [0.0; LANES];
-        for (k, (&j, g)) in js.iter().zip(gs).enumerate() {
-            let (vj, g) = (v[j as usize], g.get());
-            acc[k % LANES] += (vi.x - vj.x) * g.x + (vi.y - vj.y) * g.y;
+    for ((js, gs), (o, vi)) in b.slices().zip(out.chunks_mut(SLICE).zip(vi.chunks(SLICE))) {
+        assert!(js.len().is_multiple_of(SLICE));
+        let mut acc = [0.0; SLICE];
+        for (jk, gk) in js.chunks_exact(SLICE).zip(gs.chunks_exact(SLICE)) {
+            for (l, &vi) in vi.iter().enumerate() {
+                let (vj, g) = (v[jk[l] as usize], gk[l].get());
+                acc[l] += (vi.x - vj.x) * g.x + (vi.y - vj.y) * g.y;
+            }
         }
-        pad_lanes(&mut acc, js.len());
-        *o = lane_sum(acc);
+        o.copy_from_slice(&acc[..o.len()]);
     }
 }
 
 /// `out[l] = Σ_k g_k (ki[l] + kr_{j_k})` over the pairs of each particle
-/// of a block, in lanes as [`block_rate`]: the pressure acceleration of a
+/// of a block, in slices as [`block_rate`]: the pressure acceleration of a
 /// pair cache (DFSPH, `kr` = κ/ρ). Panics as [`block_rate`].
 pub fn block_apply(b: BlockPairs<'_>, ki: &[Real], kr: &[Real], out: &mut [Vec2]) {
-    assert!(b.start.len() == out.len() + 1 && ki.len() == out.len() && b.j.len() == b.g.len());
+    assert!(
+        b.off.len() == out.len().div_ceil(SLICE) + 1
+            && ki.len() == out.len()
+            && b.j.len() == b.g.len()
+    );
     #[cfg(target_arch = "x86_64")]
     {
         if avx512() && kr.len() < GATHER_LIMIT {
@@ -506,16 +518,129 @@ pub fn block_apply(b: BlockPairs<'_>, ki: &[Real], kr: &[Real], out: &mut [Vec2]
             return;
         }
     }
-    for ((js, gs), (o, &ki)) in b.segments().zip(out.iter_mut().zip(ki)) {
-        let (mut ax, mut ay) = ([0.0; LANES], [0.0; LANES]);
-        for (k, (&j, g)) in js.iter().zip(gs).enumerate() {
-            let (sum, g) = (ki + kr[j as usize], g.get());
-            ax[k % LANES] += g.x * sum;
-            ay[k % LANES] += g.y * sum;
+    for ((js, gs), (o, ki)) in b.slices().zip(out.chunks_mut(SLICE).zip(ki.chunks(SLICE))) {
+        assert!(js.len().is_multiple_of(SLICE));
+        let (mut ax, mut ay) = ([0.0; SLICE], [0.0; SLICE]);
+        for (jk, gk) in js.chunks_exact(SLICE).zip(gs.chunks_exact(SLICE)) {
+            for (l, &ki) in ki.iter().enumerate() {
+                let (sum, g) = (ki + kr[jk[l] as usize], gk[l].get());
+                ax[l] += g.x * sum;
+                ay[l] += g.y * sum;
+            }
         }
-        pad_lanes(&mut ax, js.len());
-        pad_lanes(&mut ay, js.len());
-        *o = Vec2::new(lane_sum(ax), lane_sum(ay));
+        for (l, o) in o.iter_mut().enumerate() {
+            *o = Vec2::new(ax[l], ay[l]);
+        }
+    }
+}
+
+/// The particles of a slice of a pair cache, one per lane (unused lanes:
+/// position and velocity 0, density 1).
+#[derive(Clone, Copy, Debug)]
+pub struct SliceParticles {
+    /// Positions.
+    pub x: [Vec2; SLICE],
+    /// Velocities.
+    pub v: [Vec2; SLICE],
+    /// Densities.
+    pub rho: [Real; SLICE],
+}
+
+/// What a slice's pairs point into for [`slice_viscous`]: fluid particles
+/// (with their densities) or wall samples (`rho: None`: a pair takes the
+/// particle's own density).
+#[derive(Clone, Copy, Debug)]
+pub struct SliceNeighbours<'a> {
+    /// Positions.
+    pub x: &'a [Vec2],
+    /// Velocities.
+    pub v: &'a [Vec2],
+    /// Densities, or none (the particle's own).
+    pub rho: Option<&'a [Real]>,
+    /// Period in x of the positions (minimum image), if periodic.
+    pub period: Option<Real>,
+}
+
+/// Coefficients of the viscous pair terms of [`slice_viscous`].
+#[derive(Clone, Copy, Debug)]
+pub struct Viscous {
+    /// `−α·c0·h` of Monaghan's Π (0: no artificial viscosity).
+    pub pi: Real,
+    /// `η² = 0.01 h²` of Π.
+    pub eta2: Real,
+    /// Laminar viscosity ν (0: none).
+    pub nu: Real,
+    /// `η² = 10⁻⁴ h²` of the laminar term.
+    pub eta2_nu: Real,
+}
+
+/// The viscous pair terms of a slice's pairs `(js, gs)` (see
+/// [`BlockPairs`]; `g` a weighted kernel gradient `m_j ∇W_ij`) added to
+/// the accelerations `(ax, ay)` of its particles, lane by lane in list
+/// order, the padding (gradient 0) adding zeros:
+///
+/// ```text
+/// a −= g·Π_ij,  Π_ij = −α c0 h (v_ij·x_ij) / ((r² + η²)·(ρ_i + ρ_j)/2)   where v_ij·x_ij < 0
+/// a += v_ij·ν(ρ_i + ρ_j)(x_ij·g) / (ρ_i ρ_j (r² + η_ν²))
+/// ```
+///
+/// (Monaghan 1992; Morris et al. 1997). Panics if the slice is not a
+/// whole number of entries per particle, and (portable path) if an index
+/// is out of the neighbour arrays; the AVX-512 path leaves such a pair
+/// out.
+pub fn slice_viscous(
+    c: &Viscous,
+    p: &SliceParticles,
+    nb: &SliceNeighbours<'_>,
+    (js, gs): (&[u32], &[Grad32]),
+    (ax, ay): (&mut [Real; SLICE], &mut [Real; SLICE]),
+) {
+    assert!(js.len().is_multiple_of(SLICE) && gs.len() == js.len());
+    #[cfg(target_arch = "x86_64")]
+    {
+        let n =
+            nb.x.len()
+                .min(nb.v.len())
+                .min(nb.rho.map_or(usize::MAX, <[Real]>::len));
+        if avx512() && n < GATHER_LIMIT {
+            // SAFETY: AVX-512F is present; the slice lengths were checked
+            // and the function gathers only at indices below n.
+            unsafe { x86::slice_viscous_avx512(c, p, nb, n, js, gs, ax, ay) };
+            return;
+        }
+    }
+    for (jk, gk) in js.chunks_exact(SLICE).zip(gs.chunks_exact(SLICE)) {
+        for l in 0..SLICE {
+            let j = jk[l] as usize;
+            let g = gk[l].get();
+            let (xj, vj) = (nb.x[j], nb.v[j]);
+            let rhoi = p.rho[l];
+            let rhoj = nb.rho.map_or(rhoi, |r| r[j]);
+            let mut dx = p.x[l].x - xj.x;
+            if let Some(per) = nb.period {
+                if dx > 0.5 * per {
+                    dx -= per;
+                } else if dx < -0.5 * per {
+                    dx += per;
+                }
+            }
+            let dy = p.x[l].y - xj.y;
+            let (vx, vy) = (p.v[l].x - vj.x, p.v[l].y - vj.y);
+            let r2 = dx * dx + dy * dy;
+            let vr = vx * dx + vy * dy;
+            let rs = rhoi + rhoj;
+            if c.pi != 0.0 && vr < 0.0 {
+                let pi = c.pi * vr / ((r2 + c.eta2) * (0.5 * rs));
+                ax[l] -= g.x * pi;
+                ay[l] -= g.y * pi;
+            }
+            if c.nu > 0.0 {
+                let xg = dx * g.x + dy * g.y;
+                let f = c.nu * rs * xg / (rhoi * rhoj * (r2 + c.eta2_nu));
+                ax[l] += vx * f;
+                ay[l] += vy * f;
+            }
+        }
     }
 }
 
@@ -873,33 +998,28 @@ mod x86 {
         (ox, oy)
     }
 
-    /// 8 pairs from `k0` of a cache segment: their indices (lanes below
-    /// `len` and in bounds of an array of `bound` entries) and the x and y
-    /// components of their gradients.
+    /// The entries `k0..k0 + SLICE` of a slice: their indices, the mask of
+    /// those below `bound`, and the x and y components of their gradients.
     ///
     /// # Safety
-    /// AVX-512F; `k0 < js.len() == gs.len()`.
+    /// AVX-512F; `k0 + SLICE <= js.len() == gs.len()`.
     #[target_feature(enable = "avx512f")]
     #[inline]
-    unsafe fn pair_lanes(
+    unsafe fn slice_lanes(
         js: &[u32],
         gs: &[Grad32],
         k0: usize,
-        bound: usize,
+        bound: __m512i,
     ) -> (__m256i, __mmask8, __m512d, __m512d) {
-        let cnt = (js.len() - k0).min(8);
-        let in_range = ((1u32 << cnt) - 1) as u16;
-        let lanes = ((1u32 << (2 * cnt)) - 1) as u16;
-        let base = gs.as_ptr() as *const f32;
-        // SAFETY: masked loads read only the `cnt` entries from k0, inside
-        // js and gs (Grad32 is two f32, repr(C)).
+        // SAFETY: 8 indices and 8 gradients (16 f32; Grad32 is two f32,
+        // repr(C)) from k0, inside js and gs (the caller's contract).
         let (idx, g) = unsafe {
             (
-                _mm512_maskz_loadu_epi32(in_range, js.as_ptr().add(k0) as *const i32),
-                _mm512_maskz_loadu_ps(lanes, base.add(2 * k0)),
+                _mm256_loadu_si256(js.as_ptr().add(k0) as *const __m256i),
+                _mm512_loadu_ps((gs.as_ptr() as *const f32).add(2 * k0)),
             )
         };
-        let ok = _mm512_mask_cmplt_epu32_mask(in_range, idx, _mm512_set1_epi32(bound as i32));
+        let ok = _mm512_mask_cmplt_epu32_mask(0xff, _mm512_castsi256_si512(idx), bound);
         // x0 y0 x1 y1 … -> x0 … x7 | y0 … y7, then widened (exactly)
         let split = _mm512_permutexvar_ps(
             _mm512_set_epi32(15, 13, 11, 9, 7, 5, 3, 1, 14, 12, 10, 8, 6, 4, 2, 0),
@@ -909,16 +1029,16 @@ mod x86 {
         let gy = _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(
             _mm512_castps_pd(split),
         )));
-        (_mm512_castsi512_si256(idx), ok as u8, gx, gy)
+        (idx, ok as u8, gx, gy)
     }
 
-    /// [`block_rate`](super::block_rate) with AVX-512F, one call for the
-    /// whole block (the per-particle loop inlined).
+    /// [`block_rate`](super::block_rate) with AVX-512F: a slice's 8
+    /// particles in the 8 lanes.
     ///
     /// # Safety
-    /// AVX-512F; `b.start.len() == out.len() + 1 == vi.len() + 1`,
-    /// `b.j.len() == b.g.len()`; the gathered array is shorter than
-    /// `GATHER_LIMIT`.
+    /// AVX-512F; `b.off.len() == out.len().div_ceil(SLICE) + 1`,
+    /// `vi.len() == out.len()`, `b.j.len() == b.g.len()`; the gathered
+    /// array is shorter than `GATHER_LIMIT`.
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn block_rate_avx512(
         b: BlockPairs<'_>,
@@ -926,17 +1046,51 @@ mod x86 {
         v: &[Vec2],
         out: &mut [Real],
     ) {
-        for ((js, gs), (o, &vi)) in b.segments().zip(out.iter_mut().zip(vi)) {
-            // SAFETY: AVX-512F (this function's contract); the segments
-            // are bounds-checked slices of equal lengths.
-            *o = unsafe { pair_rate_avx512(js, gs, vi, v) };
+        let vp = v.as_ptr() as *const f64;
+        let bound = _mm512_set1_epi32(v.len() as i32);
+        let (ix, iy) = (
+            _mm512_set_epi64(14, 12, 10, 8, 6, 4, 2, 0),
+            _mm512_set_epi64(15, 13, 11, 9, 7, 5, 3, 1),
+        );
+        for ((js, gs), (o, vi)) in b.slices().zip(out.chunks_mut(SLICE).zip(vi.chunks(SLICE))) {
+            assert!(js.len().is_multiple_of(SLICE) && gs.len() == js.len());
+            let mut vv = [Vec2::ZERO; SLICE];
+            vv[..vi.len()].copy_from_slice(vi);
+            let p = vv.as_ptr() as *const f64;
+            // SAFETY: vv holds 16 f64.
+            let (lo, hi) = unsafe { (_mm512_loadu_pd(p), _mm512_loadu_pd(p.add(8))) };
+            let vix = _mm512_permutex2var_pd(lo, ix, hi);
+            let viy = _mm512_permutex2var_pd(lo, iy, hi);
+            let mut acc = _mm512_setzero_pd();
+            for k0 in (0..js.len()).step_by(SLICE) {
+                // SAFETY: k0 + SLICE <= js.len() (a multiple of SLICE);
+                // gathered lanes have indices below v.len() (the mask), v
+                // holding 2 f64 per index.
+                let d = unsafe {
+                    let (idx, ok, gx, gy) = slice_lanes(js, gs, k0, bound);
+                    let idx2 = _mm256_slli_epi32::<1>(idx);
+                    let vjx = gather(vp, idx2, ok);
+                    let vjy = gather(vp.add(1), idx2, ok);
+                    let d = _mm512_add_pd(
+                        _mm512_mul_pd(_mm512_sub_pd(vix, vjx), gx),
+                        _mm512_mul_pd(_mm512_sub_pd(viy, vjy), gy),
+                    );
+                    _mm512_maskz_mov_pd(ok, d)
+                };
+                acc = _mm512_add_pd(acc, d);
+            }
+            let mut res = [0.0; SLICE];
+            // SAFETY: res holds 8 f64.
+            unsafe { _mm512_storeu_pd(res.as_mut_ptr(), acc) };
+            o.copy_from_slice(&res[..o.len()]);
         }
     }
 
-    /// [`block_apply`](super::block_apply) with AVX-512F.
+    /// [`block_apply`](super::block_apply) with AVX-512F, as
+    /// [`block_rate_avx512`].
     ///
     /// # Safety
-    /// As [`block_rate_avx512`].
+    /// As [`block_rate_avx512`] (`ki` in place of `vi`).
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn block_apply_avx512(
         b: BlockPairs<'_>,
@@ -944,80 +1098,134 @@ mod x86 {
         kr: &[Real],
         out: &mut [Vec2],
     ) {
-        for ((js, gs), (o, &ki)) in b.segments().zip(out.iter_mut().zip(ki)) {
-            // SAFETY: as in block_rate_avx512.
-            *o = unsafe { pair_apply_avx512(js, gs, ki, kr) };
+        let bound = _mm512_set1_epi32(kr.len() as i32);
+        for ((js, gs), (o, ki)) in b.slices().zip(out.chunks_mut(SLICE).zip(ki.chunks(SLICE))) {
+            assert!(js.len().is_multiple_of(SLICE) && gs.len() == js.len());
+            let mut kk = [0.0; SLICE];
+            kk[..ki.len()].copy_from_slice(ki);
+            // SAFETY: kk holds 8 f64.
+            let kiv = unsafe { _mm512_loadu_pd(kk.as_ptr()) };
+            let (mut ax, mut ay) = (_mm512_setzero_pd(), _mm512_setzero_pd());
+            for k0 in (0..js.len()).step_by(SLICE) {
+                // SAFETY: as in block_rate_avx512.
+                let (cx, cy) = unsafe {
+                    let (idx, ok, gx, gy) = slice_lanes(js, gs, k0, bound);
+                    let s = _mm512_add_pd(kiv, gather(kr.as_ptr(), idx, ok));
+                    (
+                        _mm512_maskz_mov_pd(ok, _mm512_mul_pd(gx, s)),
+                        _mm512_maskz_mov_pd(ok, _mm512_mul_pd(gy, s)),
+                    )
+                };
+                ax = _mm512_add_pd(ax, cx);
+                ay = _mm512_add_pd(ay, cy);
+            }
+            let (mut rx, mut ry) = ([0.0; SLICE], [0.0; SLICE]);
+            // SAFETY: rx and ry hold 8 f64 each.
+            unsafe {
+                _mm512_storeu_pd(rx.as_mut_ptr(), ax);
+                _mm512_storeu_pd(ry.as_mut_ptr(), ay);
+            }
+            for (l, o) in o.iter_mut().enumerate() {
+                *o = Vec2::new(rx[l], ry[l]);
+            }
         }
     }
 
-    /// One particle's sum of [`block_rate`](super::block_rate) with AVX-512F.
+    /// [`slice_viscous`](super::slice_viscous) with AVX-512F.
     ///
     /// # Safety
-    /// AVX-512F; `js.len() == gs.len()`; the gathered array is shorter than
-    /// `GATHER_LIMIT` (signed 32-bit gather offsets).
+    /// AVX-512F; `js.len() == gs.len()`, a multiple of `SLICE`; `n` at most
+    /// the length of every neighbour array and below `GATHER_LIMIT`.
     #[target_feature(enable = "avx512f")]
-    #[inline]
-    unsafe fn pair_rate_avx512(js: &[u32], gs: &[Grad32], vi: Vec2, v: &[Vec2]) -> Real {
-        let (vix, viy) = (_mm512_set1_pd(vi.x), _mm512_set1_pd(vi.y));
-        let vp = v.as_ptr() as *const f64;
-        let mut acc = _mm512_setzero_pd();
-        let mut k0 = 0;
-        while k0 < js.len() {
-            // SAFETY: k0 < js.len(); gathered lanes have indices below
-            // v.len() (the mask), v holding 2 f64 per index.
-            let d = unsafe {
-                let (idx, ok, gx, gy) = pair_lanes(js, gs, k0, v.len());
+    #[allow(clippy::too_many_arguments)]
+    pub(super) unsafe fn slice_viscous_avx512(
+        c: &Viscous,
+        p: &SliceParticles,
+        nb: &SliceNeighbours<'_>,
+        n: usize,
+        js: &[u32],
+        gs: &[Grad32],
+        ax: &mut [Real; SLICE],
+        ay: &mut [Real; SLICE],
+    ) {
+        let bound = _mm512_set1_epi32(n as i32);
+        let (ix, iy) = (
+            _mm512_set_epi64(14, 12, 10, 8, 6, 4, 2, 0),
+            _mm512_set_epi64(15, 13, 11, 9, 7, 5, 3, 1),
+        );
+        // SAFETY: the arrays of p hold 16 (x, v) and 8 (rho) f64.
+        let (xix, xiy, vix, viy, rhoi) = unsafe {
+            let (x, v) = (p.x.as_ptr() as *const f64, p.v.as_ptr() as *const f64);
+            let (xl, xh) = (_mm512_loadu_pd(x), _mm512_loadu_pd(x.add(8)));
+            let (vl, vh) = (_mm512_loadu_pd(v), _mm512_loadu_pd(v.add(8)));
+            (
+                _mm512_permutex2var_pd(xl, ix, xh),
+                _mm512_permutex2var_pd(xl, iy, xh),
+                _mm512_permutex2var_pd(vl, ix, vh),
+                _mm512_permutex2var_pd(vl, iy, vh),
+                _mm512_loadu_pd(p.rho.as_ptr()),
+            )
+        };
+        // SAFETY: ax and ay hold 8 f64 each.
+        let (mut sx, mut sy) =
+            unsafe { (_mm512_loadu_pd(ax.as_ptr()), _mm512_loadu_pd(ay.as_ptr())) };
+        let (xp, vp) = (nb.x.as_ptr() as *const f64, nb.v.as_ptr() as *const f64);
+        let zero = _mm512_setzero_pd();
+        let half = _mm512_set1_pd(0.5);
+        let (pi_c, eta2) = (_mm512_set1_pd(c.pi), _mm512_set1_pd(c.eta2));
+        let (nu, eta2_nu) = (_mm512_set1_pd(c.nu), _mm512_set1_pd(c.eta2_nu));
+        let (visc, lam) = (c.pi != 0.0, c.nu > 0.0);
+        for k0 in (0..js.len()).step_by(SLICE) {
+            // SAFETY: k0 + SLICE <= js.len(); gathered lanes have indices
+            // below n (the mask), the position and velocity arrays holding
+            // 2 f64 per index.
+            unsafe {
+                let (idx, ok, gx, gy) = slice_lanes(js, gs, k0, bound);
                 let idx2 = _mm256_slli_epi32::<1>(idx);
+                let xjx = gather(xp, idx2, ok);
+                let xjy = gather(xp.add(1), idx2, ok);
                 let vjx = gather(vp, idx2, ok);
                 let vjy = gather(vp.add(1), idx2, ok);
-                let d = _mm512_add_pd(
-                    _mm512_mul_pd(_mm512_sub_pd(vix, vjx), gx),
-                    _mm512_mul_pd(_mm512_sub_pd(viy, vjy), gy),
-                );
-                _mm512_maskz_mov_pd(ok, d)
-            };
-            acc = _mm512_add_pd(acc, d);
-            k0 += 8;
+                let rhoj = match nb.rho {
+                    Some(r) => _mm512_mask_i32gather_pd::<8>(rhoi, ok, idx, r.as_ptr()),
+                    None => rhoi,
+                };
+                let mut dx = _mm512_sub_pd(xix, xjx);
+                if let Some(per) = nb.period {
+                    let (l, hl) = (_mm512_set1_pd(per), _mm512_set1_pd(0.5 * per));
+                    let nhl = _mm512_set1_pd(-0.5 * per);
+                    let above = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(dx, hl);
+                    let below = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(dx, nhl) & !above;
+                    dx = _mm512_mask_sub_pd(dx, above, dx, l);
+                    dx = _mm512_mask_add_pd(dx, below, dx, l);
+                }
+                let dy = _mm512_sub_pd(xiy, xjy);
+                let vx = _mm512_sub_pd(vix, vjx);
+                let vy = _mm512_sub_pd(viy, vjy);
+                let r2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
+                let vr = _mm512_add_pd(_mm512_mul_pd(vx, dx), _mm512_mul_pd(vy, dy));
+                let rs = _mm512_add_pd(rhoi, rhoj);
+                if visc {
+                    let approach = _mm512_mask_cmp_pd_mask::<_CMP_LT_OQ>(ok, vr, zero);
+                    let den = _mm512_mul_pd(_mm512_add_pd(r2, eta2), _mm512_mul_pd(half, rs));
+                    let pi = _mm512_maskz_div_pd(approach, _mm512_mul_pd(pi_c, vr), den);
+                    sx = _mm512_mask_sub_pd(sx, approach, sx, _mm512_mul_pd(gx, pi));
+                    sy = _mm512_mask_sub_pd(sy, approach, sy, _mm512_mul_pd(gy, pi));
+                }
+                if lam {
+                    let xg = _mm512_add_pd(_mm512_mul_pd(dx, gx), _mm512_mul_pd(dy, gy));
+                    let den = _mm512_mul_pd(_mm512_mul_pd(rhoi, rhoj), _mm512_add_pd(r2, eta2_nu));
+                    let f = _mm512_maskz_div_pd(ok, _mm512_mul_pd(_mm512_mul_pd(nu, rs), xg), den);
+                    sx = _mm512_mask_add_pd(sx, ok, sx, _mm512_mul_pd(vx, f));
+                    sy = _mm512_mask_add_pd(sy, ok, sy, _mm512_mul_pd(vy, f));
+                }
+            }
         }
-        let mut out = [0.0; LANES];
-        // SAFETY: out holds 8 f64.
-        unsafe { _mm512_storeu_pd(out.as_mut_ptr(), acc) };
-        lane_sum(out)
-    }
-
-    /// One particle's sum of [`block_apply`](super::block_apply) with AVX-512F.
-    ///
-    /// # Safety
-    /// AVX-512F; `js.len() == gs.len()`; the gathered array is shorter than
-    /// `GATHER_LIMIT` (signed 32-bit gather offsets).
-    #[target_feature(enable = "avx512f")]
-    #[inline]
-    unsafe fn pair_apply_avx512(js: &[u32], gs: &[Grad32], ki: Real, kr: &[Real]) -> Vec2 {
-        let kiv = _mm512_set1_pd(ki);
-        let (mut ax, mut ay) = (_mm512_setzero_pd(), _mm512_setzero_pd());
-        let mut k0 = 0;
-        while k0 < js.len() {
-            // SAFETY: k0 < js.len(); gathered lanes have indices below
-            // kr.len() (the mask).
-            let (cx, cy) = unsafe {
-                let (idx, ok, gx, gy) = pair_lanes(js, gs, k0, kr.len());
-                let s = _mm512_add_pd(kiv, gather(kr.as_ptr(), idx, ok));
-                (
-                    _mm512_maskz_mov_pd(ok, _mm512_mul_pd(gx, s)),
-                    _mm512_maskz_mov_pd(ok, _mm512_mul_pd(gy, s)),
-                )
-            };
-            ax = _mm512_add_pd(ax, cx);
-            ay = _mm512_add_pd(ay, cy);
-            k0 += 8;
-        }
-        let (mut ox, mut oy) = ([0.0; LANES], [0.0; LANES]);
-        // SAFETY: ox and oy hold 8 f64 each.
+        // SAFETY: ax and ay hold 8 f64 each.
         unsafe {
-            _mm512_storeu_pd(ox.as_mut_ptr(), ax);
-            _mm512_storeu_pd(oy.as_mut_ptr(), ay);
+            _mm512_storeu_pd(ax.as_mut_ptr(), sx);
+            _mm512_storeu_pd(ay.as_mut_ptr(), sy);
         }
-        Vec2::new(lane_sum(ox), lane_sum(oy))
     }
 
     /// [`compact`] with AVX-512F, 8 candidates per iteration.
@@ -1140,22 +1348,36 @@ mod tests {
 
     proptest! {
         /// The dispatched pair-cache block sums equal the portable ones bit
-        /// for bit, for segments of any length (empty and partial groups
-        /// of 8 included).
+        /// for bit, for lists of any length (empty ones, partial last
+        /// slices and padding included).
         #[test]
         fn pair_cache_sums_match_portable(
-            segs in proptest::collection::vec(0usize..20, 1..7),
+            segs in proptest::collection::vec(0usize..12, 1..11),
             len in 1usize..200,
             seed in any::<u64>(),
         ) {
             let n: usize = segs.iter().sum();
             let (nb, a, v) = block(n, len, seed);
-            let mut start = vec![0u32];
-            for &k in &segs {
-                start.push(start.last().unwrap() + k as u32);
+            // the lists one after the other, then interleaved by slice as
+            // the pair cache stores them, padded with index 0, gradient 0
+            let (mut off, mut j, mut gs) = (vec![0u32], Vec::new(), Vec::new());
+            let mut first = 0;
+            for sl in segs.chunks(SLICE) {
+                let width = *sl.iter().max().unwrap();
+                let base = j.len();
+                j.resize(base + width * SLICE, 0);
+                gs.resize(base + width * SLICE, Grad32::default());
+                for (l, &c) in sl.iter().enumerate() {
+                    for k in 0..c {
+                        let e = first + k;
+                        j[base + k * SLICE + l] = nb.j[e];
+                        gs[base + k * SLICE + l] = Grad32::new(Vec2::new(nb.dx[e], nb.dy[e]));
+                    }
+                    first += c;
+                }
+                off.push(j.len() as u32);
             }
-            let gs: Vec<Grad32> = (0..n).map(|k| Grad32::new(Vec2::new(nb.dx[k], nb.dy[k]))).collect();
-            let b = BlockPairs { start: &start, j: &nb.j[..n], g: &gs };
+            let b = BlockPairs { off: &off, j: &j, g: &gs };
             let m = segs.len();
             let vi: Vec<Vec2> = (0..m).map(|l| Vec2::new(0.1 * l as Real, -0.4)).collect();
             let ki: Vec<Real> = (0..m).map(|l| 3.0 + l as Real).collect();
@@ -1168,9 +1390,84 @@ mod tests {
                 (r, p)
             };
             let ((x, p), (y, q)) = (run(true), run(false));
+            let mut first = 0;
             for l in 0..m {
                 prop_assert_eq!(x[l].to_bits(), y[l].to_bits());
                 prop_assert_eq!((p[l].x.to_bits(), p[l].y.to_bits()), (q[l].x.to_bits(), q[l].y.to_bits()));
+                // each sum is that of its own list in order, the padding
+                // adding nothing
+                let (mut r, mut ax, mut ay) = (0.0, 0.0, 0.0);
+                for e in first..first + segs[l] {
+                    let (vj, g) = (v[nb.j[e] as usize], Grad32::new(Vec2::new(nb.dx[e], nb.dy[e])).get());
+                    r += (vi[l].x - vj.x) * g.x + (vi[l].y - vj.y) * g.y;
+                    let s = ki[l] + a[1][nb.j[e] as usize];
+                    ax += g.x * s;
+                    ay += g.y * s;
+                }
+                first += segs[l];
+                prop_assert_eq!(x[l].to_bits(), r.to_bits());
+                prop_assert_eq!((p[l].x.to_bits(), p[l].y.to_bits()), (ax.to_bits(), ay.to_bits()));
+            }
+        }
+    }
+
+    proptest! {
+        /// The dispatched viscous slice terms equal the portable ones bit
+        /// for bit, for fluid and wall neighbours, periodic or not, with
+        /// and without each term; padding adds nothing.
+        #[test]
+        fn slice_viscous_matches_portable(
+            counts in proptest::collection::vec(0usize..12, 1..9),
+            len in 1usize..100,
+            seed in any::<u64>(),
+            fluid in any::<bool>(),
+            period in prop_oneof![Just(None), (0.5f64..2.0).prop_map(Some)],
+            pi in prop_oneof![Just(0.0), -1.0f64..-0.01],
+            nu in prop_oneof![Just(0.0), 1e-6f64..1e-2],
+        ) {
+            let n: usize = counts.iter().sum();
+            let (nb, a, v) = block(n, len, seed);
+            let width = *counts.iter().max().unwrap();
+            let (mut j, mut gs) = (vec![0u32; width * SLICE], vec![Grad32::default(); width * SLICE]);
+            let mut first = 0;
+            for (l, &c) in counts.iter().enumerate() {
+                for k in 0..c {
+                    j[k * SLICE + l] = nb.j[first + k];
+                    gs[k * SLICE + l] = Grad32::new(Vec2::new(nb.dx[first + k], nb.dy[first + k]));
+                }
+                first += c;
+            }
+            let x: Vec<Vec2> = a[2].iter().zip(&a[3]).map(|(&p, &q)| Vec2::new(p - 1000.0, q - 1000.0) * 1e-2).collect();
+            let mut p = SliceParticles { x: [Vec2::ZERO; SLICE], v: [Vec2::ZERO; SLICE], rho: [1.0; SLICE] };
+            for l in 0..counts.len() {
+                p.x[l] = Vec2::new(0.05 * l as Real, 0.1);
+                p.v[l] = Vec2::new(0.2, -0.1 * l as Real);
+                p.rho[l] = 990.0 + l as Real;
+            }
+            let side = SliceNeighbours { x: &x, v: &v, rho: if fluid { Some(&a[0]) } else { None }, period };
+            let c = Viscous { pi, eta2: 1e-6, nu, eta2_nu: 1e-8 };
+            let run = |on: bool| {
+                set_enabled(on);
+                let (mut ax, mut ay) = ([0.5; SLICE], [-9.81; SLICE]);
+                slice_viscous(&c, &p, &side, (&j, &gs), (&mut ax, &mut ay));
+                set_enabled(true);
+                (ax, ay)
+            };
+            let (x1, x2) = (run(true), run(false));
+            prop_assert_eq!(x1.0.map(Real::to_bits), x2.0.map(Real::to_bits));
+            prop_assert_eq!(x1.1.map(Real::to_bits), x2.1.map(Real::to_bits));
+            // the padding leaves a lane's sum that of its own pairs
+            let mut first = 0;
+            for (l, &cnt) in counts.iter().enumerate() {
+                let mut one = (vec![0u32; cnt * SLICE], vec![Grad32::default(); cnt * SLICE]);
+                for k in 0..cnt {
+                    one.0[k * SLICE + l] = nb.j[first + k];
+                    one.1[k * SLICE + l] = gs[k * SLICE + l];
+                }
+                first += cnt;
+                let (mut ax, mut ay) = ([0.5; SLICE], [-9.81; SLICE]);
+                slice_viscous(&c, &p, &side, (&one.0, &one.1), (&mut ax, &mut ay));
+                prop_assert_eq!((ax[l].to_bits(), ay[l].to_bits()), (x1.0[l].to_bits(), x1.1[l].to_bits()));
             }
         }
     }

@@ -98,7 +98,7 @@
 use super::{BodyForce, Model, ModelKind};
 use crate::domain::Side;
 use crate::kernel::{Kernel, KernelKind};
-use crate::pairs::{BLOCK, PairCache, PairWeights};
+use crate::pairs::{BLOCK, PairCache, PairWeights, SLICE};
 use crate::params::{ParamDecl, ParamSet};
 use crate::particles::PermuteScratch;
 use crate::world::{Lap, State};
@@ -255,6 +255,21 @@ enum Solver {
     Divergence,
 }
 
+/// What one [`Dfsph::sweep`] of a solve computes.
+#[derive(Clone, Copy, Debug)]
+struct Sweep {
+    which: Solver,
+    dt: Real,
+    /// Share of the density error of the last step to remove.
+    share: Real,
+    /// `1/dt²` (constant density) or `1/dt` (divergence-free).
+    inv: Real,
+    /// Scale of the residual: 1, or dt (a rate).
+    scale: Real,
+    /// Whether to compute the next iterate.
+    update: bool,
+}
+
 /// The DFSPH model.
 pub struct Dfsph {
     params: ParamSet,
@@ -270,6 +285,10 @@ pub struct Dfsph {
     dk: Vec<Real>,
     /// Density rate or density error of the current iteration.
     src: Vec<Real>,
+    /// The next Jacobi iterate of the stiffness (see [`Dfsph::sweep`]).
+    next: Vec<Real>,
+    /// Residual of each block of the last sweep.
+    partial: Vec<Real>,
     /// Particle ids the arrays above belong to, in their order.
     ids: Vec<u32>,
     /// Per wall particle: `Σ_f W_bf` over the fluid.
@@ -331,6 +350,8 @@ impl Dfsph {
             kappa_v: Vec::new(),
             dk: Vec::new(),
             src: Vec::new(),
+            next: Vec::new(),
+            partial: Vec::new(),
             ids: Vec::new(),
             wall_sw: Vec::new(),
             wall_c: Vec::new(),
@@ -497,13 +518,13 @@ impl Dfsph {
         let (fx, fm) = (&fluid.x, &fluid.m);
         // the pairs at these positions, for α here and every iteration
         let wt = PairWeights {
-            grad: |x_ij: Vec2, r: Real| c.grad(x_ij, r),
-            w: |r: Real| c.w(r),
+            kernel: c.k,
+            scale: c.ws,
             fluid: fm,
             wall: &b.m,
         };
         self.pairs.build(grid, fx, bgrid, &b.x, &wt);
-        self.pairs.build_wall_side(grid, fx, &b.x, |r| c.w(r));
+        self.pairs.build_wall_side(grid, fx, &b.x, &c.k, c.ws);
         let pairs = &self.pairs;
         self.alpha.resize(fluid.len(), 0.0);
         par::for_each2(&mut fluid.rho, &mut self.alpha, |i, rho, alpha| {
@@ -537,7 +558,9 @@ impl Dfsph {
 
     /// Non-pressure acceleration into `fluid.a`:
     /// `a_i = g − Σ_j m_j Π_ij ∇W_ij + Σ_j m_j ν(ρ_i + ρ_j)/(ρ_i ρ_j)·(x_ij·∇W_ij)/(r² + η²)·v_ij`,
-    /// walls with their prescribed velocity (Π always, ν when no-slip).
+    /// walls with their prescribed velocity (Π always, ν when no-slip):
+    /// a slice of particles at a time in the lanes of
+    /// [`simd::slice_viscous`], the fluid pairs, then the walls.
     fn nonpressure_pass(&self, s: &mut State, t: Real) {
         let c = self.coeffs(s);
         let body = s.forcing.total(t);
@@ -550,30 +573,52 @@ impl Dfsph {
         } = s;
         let (fx, fv, frho) = (&fluid.x, &fluid.v, &fluid.rho);
         let pairs = &self.pairs;
-        par::fill(&mut fluid.a, |i| {
-            let (xi, vi, rhoi) = (fx[i], fv[i], frho[i]);
-            let mut a = body;
-            // `g` is the cached m_j ∇W_ij (ψ_b ∇W_ib for a wall sample)
-            let mut pair = |x_ij: Vec2, g: Vec2, v_ij: Vec2, rhoj: Real, lam: bool| {
-                let r2 = x_ij.length_squared();
-                let vr = v_ij.dot(x_ij);
-                if vr < 0.0 && c.alpha > 0.0 {
-                    let mu_ij = c.h * vr / (r2 + c.eta2);
-                    let pi_ij = -c.alpha * c.c0 * mu_ij / (0.5 * (rhoi + rhoj));
-                    a -= g * pi_ij;
+        let fluid_side = simd::SliceNeighbours {
+            x: fx,
+            v: fv,
+            rho: Some(frho),
+            period: grid.period_x(),
+        };
+        let wall_side = simd::SliceNeighbours {
+            x: &b.x,
+            v: &b.vw,
+            rho: None,
+            period: bgrid.period_x(),
+        };
+        let visc = simd::Viscous {
+            pi: -c.alpha * c.c0 * c.h,
+            eta2: c.eta2,
+            nu: c.nu,
+            eta2_nu: c.eta2_nu,
+        };
+        let wall_visc = simd::Viscous {
+            nu: if c.no_slip { c.nu } else { 0.0 },
+            ..visc
+        };
+        par::for_each_chunk(&mut fluid.a, BLOCK, |blk, out| {
+            let lo = blk * BLOCK;
+            let slices = pairs
+                .fluid_block(blk)
+                .slices()
+                .zip(pairs.wall_block(blk).slices());
+            for ((f, w), (s, o)) in slices.zip(out.chunks_mut(SLICE).enumerate()) {
+                let i0 = lo + s * SLICE;
+                let m = o.len();
+                let mut p = simd::SliceParticles {
+                    x: [Vec2::ZERO; SLICE],
+                    v: [Vec2::ZERO; SLICE],
+                    rho: [1.0; SLICE],
+                };
+                p.x[..m].copy_from_slice(&fx[i0..i0 + m]);
+                p.v[..m].copy_from_slice(&fv[i0..i0 + m]);
+                p.rho[..m].copy_from_slice(&frho[i0..i0 + m]);
+                let (mut ax, mut ay) = ([body.x; SLICE], [body.y; SLICE]);
+                simd::slice_viscous(&visc, &p, &fluid_side, f, (&mut ax, &mut ay));
+                simd::slice_viscous(&wall_visc, &p, &wall_side, w, (&mut ax, &mut ay));
+                for (l, o) in o.iter_mut().enumerate() {
+                    *o = Vec2::new(ax[l], ay[l]);
                 }
-                if lam && c.nu > 0.0 {
-                    let xg = x_ij.dot(g);
-                    a += v_ij * (c.nu * (rhoi + rhoj) / (rhoi * rhoj) * xg / (r2 + c.eta2_nu));
-                }
-            };
-            for (j, g) in pairs.fluid(i).grads() {
-                pair(grid.delta(xi, fx[j]), g, vi - fv[j], frho[j], true);
             }
-            for (w, g) in pairs.wall(i).grads() {
-                pair(bgrid.delta(xi, b.x[w]), g, vi - b.vw[w], rhoi, c.no_slip);
-            }
-            a
         });
     }
 
@@ -626,8 +671,9 @@ impl Dfsph {
 
     /// Stiffness of the wall particles extrapolated from the fluid's `k`:
     /// `κ_b = max(Σ_f κ_f W_bf/Σ_f W_bf + offset_b, 0)` (walls push, never
-    /// pull), into `wall_k`, the change into `wall_dk`.
-    fn wall_stiffness(&mut self, k: &[Real]) {
+    /// pull), into `wall_k`, the change over ρ0 into `wall_dk` (what the
+    /// apply pass reads).
+    fn wall_stiffness(&mut self, k: &[Real], rho0: Real) {
         let (sw, off, pairs) = (&self.wall_sw, &self.wall_c, &self.pairs);
         par::for_each2(&mut self.wall_k, &mut self.wall_dk, |w, kb, dkb| {
             let new = if sw[w] > 0.0 {
@@ -639,88 +685,90 @@ impl Dfsph {
             } else {
                 0.0
             };
-            *dkb = new - *kb;
+            *dkb = (new - *kb) / rho0;
             *kb = new;
         });
     }
 
-    /// Density rate of every particle into `src`, the walls moving with
-    /// their ghost velocity:
-    /// `Dρ_i/Dt = Σ_j m_j (v_i − v_j)·∇W_ij + Σ_b ψ_b (v_i − v_g,b)·∇W_ib`.
-    /// Each value goes through `finish(i, Dρ_i/Dt)` on its way out.
-    fn rate_pass(
-        s: &State,
-        pairs: &PairCache,
-        vg: &[Vec2],
-        src: &mut [Real],
-        finish: impl Fn(usize, Real) -> Real + Sync + Send,
-    ) {
-        let f = &s.fluid;
-        // a block of particles at a time: the fluid pairs in lane partial
-        // sums in a fixed order (vectorised where the CPU allows), then
-        // the walls
-        par::for_each_chunk(src, BLOCK, |blk, out| {
-            let lo = blk * BLOCK;
-            let vi = &f.v[lo..lo + out.len()];
-            simd::block_rate(pairs.fluid_block(blk), vi, &f.v, out);
-            for (l, d) in out.iter_mut().enumerate() {
-                for (w, g) in pairs.wall(lo + l).grads() {
-                    *d += (vi[l] - vg[w]).dot(g);
-                }
-                *d = finish(lo + l, *d);
-            }
-        });
-    }
-
     /// Velocity change of a stiffness field given as `kr` = κ/ρ (fluid)
-    /// and `kb` (walls):
-    /// `v_i −= dt·(Σ_j m_j (k_i/ρ_i + k_j/ρ_j) ∇W_ij + Σ_b ψ_b (k_i/ρ_i + k_b/ρ0) ∇W_ib)`.
-    fn apply_pass(
-        c: &Coeffs,
-        s: &mut State,
-        pairs: &PairCache,
-        kr: &[Real],
-        kb: &[Real],
-        dt: Real,
-    ) {
+    /// and `kb` = κ_b/ρ0 (walls):
+    /// `v_i −= dt·(Σ_j m_j (k_i/ρ_i + k_j/ρ_j) ∇W_ij + Σ_b ψ_b (k_i/ρ_i + k_b/ρ0) ∇W_ib)`,
+    /// a block at a time (the fluid pairs, then the walls, each in the
+    /// lanes of [`simd::block_apply`]).
+    fn apply_pass(s: &mut State, pairs: &PairCache, kr: &[Real], kb: &[Real], dt: Real) {
         let fluid = &mut s.fluid;
         par::for_each_chunk(&mut fluid.v, BLOCK, |blk, v| {
-            // lane partial sums as in the rate pass, a block at a time
             let lo = blk * BLOCK;
-            let ki = &kr[lo..lo + v.len()];
-            let mut acc = [Vec2::ZERO; BLOCK];
-            let acc = &mut acc[..v.len()];
-            simd::block_apply(pairs.fluid_block(blk), ki, kr, acc);
-            for (l, (v, a)) in v.iter_mut().zip(acc.iter_mut()).enumerate() {
-                for (w, g) in pairs.wall(lo + l).grads() {
-                    *a += g * (ki[l] + kb[w] / c.rho0);
-                }
-                *v -= *a * dt;
+            let m = v.len();
+            let ki = &kr[lo..lo + m];
+            let (mut acc, mut wall) = ([Vec2::ZERO; BLOCK], [Vec2::ZERO; BLOCK]);
+            simd::block_apply(pairs.fluid_block(blk), ki, kr, &mut acc[..m]);
+            simd::block_apply(pairs.wall_block(blk), ki, kb, &mut wall[..m]);
+            for (l, v) in v.iter_mut().enumerate() {
+                *v -= (acc[l] + wall[l]) * dt;
             }
         });
     }
 
-    /// Sources of a solve at the current velocities into `src`: the
-    /// predicted compression `(ρ_i − ρ0)·share + dt·Dρ_i/Dt` (constant
-    /// density; `share` < 1 when the step is much shorter than the free
-    /// one, so that a sliver of a step does not remove all the compression
-    /// left by the last one), or the density rate `Dρ_i/Dt` (divergence-free;
-    /// zero for a particle with fewer than `min_neighbors` neighbours).
-    fn sources(&mut self, c: &Coeffs, s: &State, dt: Real, share: Real, which: Solver) {
+    /// One sweep of a solve at the current velocities, a block of
+    /// particles at a time:
+    ///
+    /// - the sources into `src`: the predicted compression
+    ///   `(ρ_i − ρ0)·share + dt·Dρ_i/Dt` (constant density; `share` < 1
+    ///   when the step is much shorter than the free one, so that a sliver
+    ///   of a step does not remove all the compression left by the last
+    ///   one), or the density rate `Dρ_i/Dt` (divergence-free; zero for a
+    ///   particle with fewer than `min_neighbors` neighbours), with
+    ///   `Dρ_i/Dt = Σ_j m_j (v_i − v_j)·∇W_ij + Σ_b ψ_b (v_i − v_g,b)·∇W_ib`
+    ///   (the walls moving with their ghost velocity);
+    /// - the mean complementarity residual over ρ0 (|r| where κ > 0, the
+    ///   compression r⁺ where κ = 0; blocks summed in order:
+    ///   deterministic), which it returns;
+    /// - where `sw.update`, the next Jacobi iterate of `kappa` into `next`
+    ///   (`κ + ω α_i r_i·inv`, projected on κ ≥ 0) and its change over the
+    ///   density into `dk`, for the apply pass if the solve goes on.
+    fn sweep(&mut self, c: &Coeffs, s: &State, kappa: &[Real], sw: Sweep) -> Real {
         self.wall_velocity(s);
-        let (rho, pairs, vg) = (&s.fluid.rho, &self.pairs, &self.wall_vg);
-        match which {
-            Solver::Density => Self::rate_pass(s, pairs, vg, &mut self.src, |i, e| {
-                (rho[i] - c.rho0) * share + dt * e
-            }),
-            Solver::Divergence => Self::rate_pass(s, pairs, vg, &mut self.src, |i, e| {
-                if pairs.neighbours(i) < c.min_neighbors as usize {
-                    0.0
-                } else {
-                    e
+        let f = &s.fluid;
+        let n = f.len();
+        let (rho, alpha, pairs, vg) = (&f.rho, &self.alpha, &self.pairs, &self.wall_vg);
+        self.next.resize(n, 0.0);
+        par::map_chunks3(
+            &mut self.src,
+            &mut self.dk,
+            &mut self.next,
+            BLOCK,
+            &mut self.partial,
+            |blk, src, dk, next| {
+                let lo = blk * BLOCK;
+                let m = src.len();
+                let vi = &f.v[lo..lo + m];
+                let mut wall = [0.0; BLOCK];
+                simd::block_rate(pairs.fluid_block(blk), vi, &f.v, src);
+                simd::block_rate(pairs.wall_block(blk), vi, vg, &mut wall[..m]);
+                let mut sum = 0.0;
+                for l in 0..m {
+                    let i = lo + l;
+                    let rate = src[l] + wall[l];
+                    let r = match sw.which {
+                        Solver::Density => (rho[i] - c.rho0) * sw.share + sw.dt * rate,
+                        Solver::Divergence if pairs.neighbours(i) < c.min_neighbors as usize => 0.0,
+                        Solver::Divergence => rate,
+                    };
+                    src[l] = r;
+                    let k = kappa[i];
+                    sum += if k > 0.0 { r.abs() } else { r.max(0.0) };
+                    if sw.update {
+                        let new = (k + OMEGA * alpha[i] * r * sw.inv).max(0.0);
+                        dk[l] = (new - k) / rho[i];
+                        next[l] = new;
+                    }
                 }
-            }),
-        }
+                sum
+            },
+        );
+        let sum: Real = self.partial.iter().sum();
+        sum / n as Real * sw.scale / c.rho0
     }
 
     /// One pressure solve on the current velocities (Bender & Koschier
@@ -776,35 +824,31 @@ impl Dfsph {
                 };
             });
         }
-        self.wall_stiffness(&warm);
+        self.wall_stiffness(&warm, c.rho0);
         if warm.iter().chain(&self.wall_dk).any(|&k| k != 0.0) {
             let rho = &s.fluid.rho;
             self.tmp.resize(n, 0.0);
             par::fill(&mut self.tmp, |i| warm[i] / rho[i]);
-            Self::apply_pass(&c, s, &self.pairs, &self.tmp, &self.wall_dk, dt);
+            Self::apply_pass(s, &self.pairs, &self.tmp, &self.wall_dk, dt);
         }
         let mut iter = 0;
         let (converged, err) = loop {
-            self.sources(&c, s, dt, share, which);
-            // Mean complementarity residual, summed in index order
-            // (deterministic): |r| where κ > 0, compression r⁺ where κ = 0.
-            let mut sum = 0.0;
-            for (&r, &k) in self.src.iter().zip(&warm) {
-                sum += if k > 0.0 { r.abs() } else { r.max(0.0) };
-            }
-            let err = sum / n as Real * scale / c.rho0;
+            let sw = Sweep {
+                which,
+                dt,
+                share,
+                inv,
+                scale,
+                update: iter < max_iter,
+            };
+            let err = self.sweep(&c, s, &warm, sw);
             if (iter >= min_iter && err <= eta) || iter >= max_iter {
                 break (err <= eta, err);
             }
-            // the update, and its change over ρ for the apply pass
-            let (alpha, src, rho) = (&self.alpha, &self.src, &s.fluid.rho);
-            par::for_each2(&mut warm, &mut self.dk, |i, k, d| {
-                let new = (*k + OMEGA * alpha[i] * src[i] * inv).max(0.0);
-                *d = (new - *k) / rho[i];
-                *k = new;
-            });
-            self.wall_stiffness(&warm);
-            Self::apply_pass(&c, s, &self.pairs, &self.dk, &self.wall_dk, dt);
+            // the next iterate and its change over ρ (in `dk`), applied
+            std::mem::swap(&mut warm, &mut self.next);
+            self.wall_stiffness(&warm, c.rho0);
+            Self::apply_pass(s, &self.pairs, &self.dk, &self.wall_dk, dt);
             iter += 1;
         };
         match which {
