@@ -871,12 +871,15 @@ impl Dfsph {
             fluid, boundary: b, ..
         } = s;
         let (frho, fm) = (&fluid.rho, &fluid.m);
-        let (raw, pairs) = (&self.dk, &self.pairs);
+        // the volumes V_j once per particle, not once per pair
+        self.tmp.resize(fluid.len(), 0.0);
+        par::fill(&mut self.tmp, |i| fm[i] / frho[i]);
+        let (raw, pairs, vol) = (&self.dk, &self.pairs, &self.tmp);
         par::fill(&mut fluid.p, |i| {
-            let v = fm[i] / frho[i] * c.w(0.0);
+            let v = vol[i] * c.w(0.0);
             let (mut num, mut den) = (v * raw[i], v);
             for (j, w) in pairs.fluid(i).kernel() {
-                let v = fm[j] / frho[j] * w;
+                let v = vol[j] * w;
                 num += v * raw[j];
                 den += v;
             }
