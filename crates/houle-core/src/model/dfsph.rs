@@ -322,22 +322,32 @@ pub struct Dfsph {
     pairs_key: u64,
 }
 
-/// A fingerprint of the fluid and wall positions (FNV-1a over their bits):
-/// the step rebuilds the pairs, ρ and α when something outside the model
-/// (an edit in the sandbox) moved particles since they were built.
+/// A fingerprint of the fluid and wall positions (FNV-1a over their bits,
+/// in four interleaved streams so that the multiplications do not wait on
+/// each other, then the streams folded in order): the step rebuilds the
+/// pairs, ρ and α when something outside the model (an edit in the
+/// sandbox) moved particles since they were built.
 fn positions_key(s: &State) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |v: u64| {
-        h ^= v;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    };
-    eat(s.fluid.len() as u64);
-    eat(s.boundary.len() as u64);
-    for p in s.fluid.x.iter().chain(&s.boundary.x) {
-        eat(p.x.to_bits());
-        eat(p.y.to_bits());
+    const PRIME: u64 = 0x0000_0100_0000_01b3;
+    let eat = |h: u64, v: u64| (h ^ v).wrapping_mul(PRIME);
+    let mut h = [0xcbf2_9ce4_8422_2325u64; 4];
+    for (k, h) in h.iter_mut().enumerate() {
+        *h = eat(*h, k as u64);
     }
-    h
+    for x in [&s.fluid.x, &s.boundary.x] {
+        let mut quads = x.chunks_exact(4);
+        for q in &mut quads {
+            for (h, p) in h.iter_mut().zip(q) {
+                *h = eat(eat(*h, p.x.to_bits()), p.y.to_bits());
+            }
+        }
+        for (h, p) in h.iter_mut().zip(quads.remainder()) {
+            *h = eat(eat(*h, p.x.to_bits()), p.y.to_bits());
+        }
+    }
+    let mut key = eat(h[0], s.fluid.len() as u64);
+    key = eat(key, s.boundary.len() as u64);
+    h[1..].iter().fold(key, |k, &h| eat(k, h))
 }
 
 impl Dfsph {
