@@ -217,19 +217,30 @@ fn fit<T>(v: &mut Vec<T>, want: usize) {
     v.reserve_exact(want);
 }
 
+/// What a build of lists reads: the points `x` whose lists are built,
+/// the points `pts` they are among (sorted into `grid`), the kernel, the
+/// factor on every value and the weights of the gradients (none: no
+/// gradients).
+struct Sources<'a> {
+    grid: &'a Grid,
+    x: &'a [Vec2],
+    pts: &'a [Vec2],
+    k: &'a Kernel,
+    scale: Real,
+    weights: Option<&'a [Real]>,
+}
+
 /// The lists of block `b` (see [`Lists::build`]).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn build_block(
-    blk: &mut Block,
-    b: usize,
-    grid: &Grid,
-    x: &[Vec2],
-    pts: &[Vec2],
-    k: &Kernel,
-    scale: Real,
-    weights: Option<&[Real]>,
-) {
+fn build_block(blk: &mut Block, b: usize, src: &Sources<'_>) {
+    let Sources {
+        grid,
+        x,
+        pts,
+        k,
+        scale,
+        weights,
+    } = *src;
     let n = x.len();
     let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
     // room for the last build's pairs and a margin, so that the lists
@@ -297,20 +308,12 @@ impl Lists {
     /// `s`, the gradient `scale·s_j ∇_i W(x_ij)`. The kernel values and
     /// gradients of each neighbour block in loops without branches,
     /// compiled for AVX-512 where the CPU has it ([`simd::dispatch`]).
-    fn build(
-        &mut self,
-        grid: &Grid,
-        x: &[Vec2],
-        pts: &[Vec2],
-        k: &Kernel,
-        scale: Real,
-        weights: Option<&[Real]>,
-    ) {
-        let n = x.len();
+    fn build(&mut self, src: &Sources<'_>) {
+        let n = src.x.len();
         self.n = n;
         self.blocks.resize_with(n.div_ceil(BLOCK), Block::default);
         par::for_each_coarse(&mut self.blocks, |b, blk| {
-            simd::dispatch(|| build_block(blk, b, grid, x, pts, k, scale, weights));
+            simd::dispatch(|| build_block(blk, b, src));
         });
     }
 
@@ -372,9 +375,23 @@ impl PairCache {
         bx: &[Vec2],
         wt: &PairWeights<'_>,
     ) {
-        let (k, s) = (&wt.kernel, wt.scale);
-        self.fluid.build(grid, x, x, k, s, Some(wt.fluid));
-        self.wall.build(bgrid, x, bx, k, s, Some(wt.wall));
+        let (k, scale) = (&wt.kernel, wt.scale);
+        self.fluid.build(&Sources {
+            grid,
+            x,
+            pts: x,
+            k,
+            scale,
+            weights: Some(wt.fluid),
+        });
+        self.wall.build(&Sources {
+            grid: bgrid,
+            x,
+            pts: bx,
+            k,
+            scale,
+            weights: Some(wt.wall),
+        });
     }
 
     /// The fluid neighbours `f` of every wall point of `bx` (`0 < r <
@@ -389,7 +406,14 @@ impl PairCache {
         k: &Kernel,
         scale: Real,
     ) {
-        self.side.build(grid, bx, x, k, scale, None);
+        self.side.build(&Sources {
+            grid,
+            x: bx,
+            pts: x,
+            k,
+            scale,
+            weights: None,
+        });
     }
 
     /// Number of fluid particles the cache was built for.
