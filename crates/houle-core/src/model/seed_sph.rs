@@ -182,6 +182,11 @@ impl Model for SeedSph {
         }
         super::bounce(s, self.params.real("alpha"), 0.5 * s.dx);
         lap.lap(&mut s.timers.integrate);
+        // the grid at the new positions, without the particles an opening
+        // drained: the probes, fields and stored energy read it between
+        // steps
+        s.rebuild_fluid_grid();
+        lap.lap(&mut s.timers.neighbors);
         tau
     }
     fn stored_energy(&self, s: &State) -> Real {

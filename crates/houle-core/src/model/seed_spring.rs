@@ -166,6 +166,11 @@ impl Model for SeedSpring {
         }
         super::bounce(s, self.params.real("alpha"), self.params.real("radius"));
         lap.lap(&mut s.timers.integrate);
+        // the grid at the new positions, without the particles an opening
+        // drained: the probes, fields and stored energy read it between
+        // steps
+        s.rebuild_fluid_grid();
+        lap.lap(&mut s.timers.neighbors);
         tau
     }
     fn stored_energy(&self, s: &State) -> Real {
