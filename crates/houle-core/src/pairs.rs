@@ -217,6 +217,24 @@ fn fit<T>(v: &mut Vec<T>, want: usize) {
     v.reserve_exact(want);
 }
 
+simd::multiversion! {
+    /// The kernel values `w = W(r)` and, where asked, the gradient factors
+    /// `f` of a neighbour block from its `r²`, one square root each, in
+    /// loops compiled for AVX-512 where the CPU has it (the same values on
+    /// every path).
+    fn kernel_batch(k: &Kernel, r2: &[Real], w: &mut [Real], f: Option<&mut [Real]>) -> () {
+        let mut r = [0.0; LIST_CAP];
+        let r = &mut r[..r2.len()];
+        for (r, &r2) in r.iter_mut().zip(r2) {
+            *r = r2.sqrt();
+        }
+        k.values(r, w);
+        if let Some(f) = f {
+            k.grad_factors_at(r, f);
+        }
+    }
+}
+
 /// What a build of lists reads: the points `x` whose lists are built,
 /// the points `pts` they are among (sorted into `grid`), the kernel, the
 /// factor on every value and the weights of the gradients (none: no
@@ -270,16 +288,13 @@ fn build_block(blk: &mut Block, b: usize, src: &Sources<'_>) {
             for &xi in &x[s0..s0 + m] {
                 grid.fold_neighbor_lists(xi, pts, nb, (), |(), nb| {
                     let len = nb.len();
-                    let (mut r, mut w) = ([0.0; LIST_CAP], [0.0; LIST_CAP]);
-                    for (r, &r2) in r[..len].iter_mut().zip(&nb.r2[..len]) {
-                        *r = r2.sqrt();
-                    }
-                    k.values(&r[..len], &mut w[..len]);
+                    let mut w = [0.0; LIST_CAP];
+                    let f = weights.is_some().then_some(&mut nb.f[..len]);
+                    kernel_batch(k, &nb.r2[..len], &mut w[..len], f);
                     blk.tmp_j.extend_from_slice(nb.js());
                     blk.tmp_w
                         .extend(w[..len].iter().map(|&w| (w * scale) as f32));
                     if let Some(s) = weights {
-                        k.grad_factors_at(&r[..len], &mut nb.f[..len]);
                         let (js, f) = (nb.js(), &nb.f[..len]);
                         blk.tmp_g.extend(
                             (0..len).map(|e| {
@@ -306,15 +321,13 @@ impl Lists {
     /// The neighbours of every point of `x` among `pts` (sorted into
     /// `grid`, `0 < r < radius`): index, `scale·W(r)` and, with weights
     /// `s`, the gradient `scale·s_j ∇_i W(x_ij)`. The kernel values and
-    /// gradients of each neighbour block in loops without branches,
-    /// compiled for AVX-512 where the CPU has it ([`simd::dispatch`]).
+    /// gradient factors of each neighbour block in loops without branches
+    /// ([`kernel_batch`]).
     fn build(&mut self, src: &Sources<'_>) {
         let n = src.x.len();
         self.n = n;
         self.blocks.resize_with(n.div_ceil(BLOCK), Block::default);
-        par::for_each_coarse(&mut self.blocks, |b, blk| {
-            simd::dispatch(|| build_block(blk, b, src));
-        });
+        par::for_each_coarse(&mut self.blocks, |b, blk| build_block(blk, b, src));
     }
 
     #[inline(always)]
