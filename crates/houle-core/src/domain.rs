@@ -131,6 +131,11 @@ impl Domain {
         if !x.is_finite() {
             return Placement::Escaped;
         }
+        // almost every particle: inside the box, past no side (what the
+        // checks below conclude when no depth is positive)
+        if x.x >= self.min.x && x.x <= self.max.x && x.y >= self.min.y && x.y <= self.max.y {
+            return Placement::Inside;
+        }
         let checks = [
             (Side::Left, self.min.x - x.x, x.y, !self.periodic_x),
             (Side::Right, x.x - self.max.x, x.y, !self.periodic_x),
