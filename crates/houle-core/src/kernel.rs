@@ -200,32 +200,6 @@ impl Kernel {
         }
     }
 
-    /// `out[k] = grad_factor(r[k])` for every `k`, for `0 < r < 2h`, as
-    /// [`Kernel::grad_factors`] but from the distances.
-    #[inline]
-    pub fn grad_factors_at(&self, r: &[Real], out: &mut [Real]) {
-        let inv_h = self.inv_h;
-        match self.kind {
-            KernelKind::WendlandC2 => {
-                let c = -5.0 * self.norm * inv_h * inv_h;
-                for (o, &r) in out.iter_mut().zip(r) {
-                    let a = 1.0 - 0.5 * (r * inv_h);
-                    *o = c * (a * a * a);
-                }
-            }
-            KernelKind::CubicSpline => {
-                for (o, &r) in out.iter_mut().zip(r) {
-                    let q = r * inv_h;
-                    let a = 2.0 - q;
-                    let b = 1.0 - q;
-                    let inner = if q < 1.0 { 12.0 * b * b } else { 0.0 };
-                    let f = -3.0 * a * a + inner;
-                    *o = self.norm * f / 6.0 * inv_h / r;
-                }
-            }
-        }
-    }
-
     /// Gradient `∇_i W(x_ij)` for `x_ij = x_i − x_j` at distance `r = |x_ij| > 0`.
     #[inline]
     pub fn grad_w(&self, x_ij: Vec2, r: Real) -> Vec2 {
@@ -354,14 +328,12 @@ mod tests {
             let r2: Vec<Real> = (1..400).map(|i| (i as Real * 0.005 * h).powi(2)).collect();
             let r: Vec<Real> = r2.iter().map(|r2| r2.sqrt()).collect();
             let n = r.len();
-            let (mut w, mut g, mut g2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            let (mut w, mut g) = (vec![0.0; n], vec![0.0; n]);
             k.values(&r, &mut w);
             k.grad_factors(&r2, &mut g);
-            k.grad_factors_at(&r, &mut g2);
             for (e, &r) in r.iter().enumerate() {
                 assert_eq!(w[e].to_bits(), k.w(r).to_bits(), "{kind:?} r={r}");
                 assert_eq!(g[e].to_bits(), k.grad_factor(r).to_bits(), "{kind:?} r={r}");
-                assert_eq!(g2[e].to_bits(), g[e].to_bits(), "{kind:?} r={r}");
             }
         }
     }

@@ -219,7 +219,8 @@ fn fit<T>(v: &mut Vec<T>, want: usize) {
 
 simd::multiversion! {
     /// The kernel values `w = W(r)` and, where asked, the gradient factors
-    /// `f` of a neighbour block from its `r²`, one square root each, in
+    /// `f` of a neighbour block from its `r²` (the factors take their own
+    /// square roots: one loop for both models), in
     /// loops compiled for AVX-512 where the CPU has it (the same values on
     /// every path).
     fn kernel_batch(k: &Kernel, r2: &[Real], w: &mut [Real], f: Option<&mut [Real]>) -> () {
@@ -230,7 +231,7 @@ simd::multiversion! {
         }
         k.values(r, w);
         if let Some(f) = f {
-            k.grad_factors_at(r, f);
+            k.grad_factors(r2, f);
         }
     }
 }
