@@ -3,6 +3,17 @@
 
 use crate::{Real, Vec2};
 
+/// What [`Domain::place`] did with a particle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Placed {
+    /// Left where it was (wrapped along a periodic x).
+    Kept,
+    /// Put back inside a tank wall plane.
+    Clamped,
+    /// Drained through an opening: to be removed.
+    Drained,
+}
+
 /// A side of the rectangular tank.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Side {
@@ -157,6 +168,66 @@ impl Domain {
             }
         }
         out
+    }
+
+    /// One particle of [`crate::world::State::apply_domain`] after a drift:
+    /// wrap a periodic x; then, unless the particle drained or is in an
+    /// opening, and when `clamp = Some((α_n, α_t))`, put it back at `inset`
+    /// (m) from a tank wall plane it came closer to than that, with normal
+    /// velocity `α_n·|v_n|` pointing inward and tangential velocity scaled
+    /// by `α_t`.
+    #[inline]
+    pub fn place(
+        &self,
+        x: &mut Vec2,
+        v: &mut Vec2,
+        clamp: Option<(Real, Real)>,
+        inset: Real,
+    ) -> Placed {
+        *x = self.wrap(*x);
+        let Some((an, at)) = clamp else {
+            return if self.placement(*x, 0.0) == Placement::Drained {
+                Placed::Drained
+            } else {
+                Placed::Kept
+            };
+        };
+        match self.placement(*x, 0.0) {
+            Placement::Drained => return Placed::Drained,
+            Placement::InOpening => return Placed::Kept,
+            Placement::Escaped | Placement::Inside => {}
+        }
+        let lo = self.min + Vec2::splat(inset);
+        let hi = self.max - Vec2::splat(inset);
+        let mut hit = false;
+        if !self.periodic_x {
+            if x.x < lo.x && !self.in_outflow(Side::Left, x.y, self.min.x - x.x) {
+                x.x = lo.x;
+                v.x = an * v.x.abs();
+                v.y *= at;
+                hit = true;
+            } else if x.x > hi.x && !self.in_outflow(Side::Right, x.y, x.x - self.max.x) {
+                x.x = hi.x;
+                v.x = -an * v.x.abs();
+                v.y *= at;
+                hit = true;
+            }
+        }
+        if x.y < lo.y && !self.in_outflow(Side::Bottom, x.x, self.min.y - x.y) {
+            x.y = lo.y;
+            v.y = an * v.y.abs();
+            v.x *= at;
+            hit = true;
+        } else if self.closed_top
+            && x.y > hi.y
+            && !self.in_outflow(Side::Top, x.x, x.y - self.max.y)
+        {
+            x.y = hi.y;
+            v.y = -an * v.y.abs();
+            v.x *= at;
+            hit = true;
+        }
+        if hit { Placed::Clamped } else { Placed::Kept }
     }
 
     /// Contact repulsion of the tank walls at `x`, per unit of strength:

@@ -121,35 +121,74 @@ impl Grid {
         (cx, clamp_cell(fy, self.ny))
     }
 
-    /// Sort the points into cells (counting sort, O(n + cells)).
+    /// Sort the points into cells (a stable counting sort, O(n + cells)):
+    /// the cell of every point and the counts in two halves of the
+    /// points, then the scatter in two halves of the cells, each in
+    /// parallel (each half writes its own part of the order). The order is
+    /// the one a serial stable sort gives, whatever the threads.
     pub fn rebuild(&mut self, x: &[Vec2]) {
         let ncell = self.nx * self.ny;
+        let n = x.len();
         self.near.clear();
+        self.sorted = false;
+        let mut cell_of = std::mem::take(&mut self.cell_of);
+        cell_of.resize(n, 0);
+        {
+            let g = &*self;
+            crate::par::fill(&mut cell_of, |i| {
+                let (cx, cy) = g.cell_coords(x[i]);
+                (cy * g.nx + cx) as u32
+            });
+        }
+        self.cell_of = cell_of;
+        // counts of the first half of the points in cell_start[c + 1], of
+        // the second in cursor[c]
         self.cell_start.clear();
         self.cell_start.resize(ncell + 1, 0);
-        self.cell_of.clear();
-        self.cell_of.reserve(x.len());
-        for p in x {
-            let (cx, cy) = self.cell_coords(*p);
-            let c = cy * self.nx + cx;
-            self.cell_of.push(c as u32);
-            self.cell_start[c + 1] += 1;
-        }
-        for c in 0..ncell {
-            self.cell_start[c + 1] += self.cell_start[c];
-        }
-        self.order.clear();
-        self.order.resize(x.len(), 0);
-        // Scatter using a running cursor per cell: reuse the counts by
-        // walking forward from each cell's start.
-        self.sorted = false;
         self.cursor.clear();
-        self.cursor.extend_from_slice(&self.cell_start[..ncell]);
-        for (i, &c) in self.cell_of.iter().enumerate() {
-            let k = &mut self.cursor[c as usize];
-            self.order[*k as usize] = i as u32;
-            *k += 1;
+        self.cursor.resize(ncell, 0);
+        let (first, second) = self.cell_of.split_at(n / 2);
+        let (count_a, count_b) = (&mut self.cell_start[1..], &mut self.cursor[..]);
+        crate::par::join(
+            || first.iter().for_each(|&c| count_a[c as usize] += 1),
+            || second.iter().for_each(|&c| count_b[c as usize] += 1),
+        );
+        for c in 0..ncell {
+            self.cell_start[c + 1] += self.cell_start[c] + self.cursor[c];
         }
+        self.cursor.copy_from_slice(&self.cell_start[..ncell]);
+        // the scatter: the cells below `mid` (about half of the points)
+        // fill order[..cut], the others order[cut..]
+        let mid = self
+            .cell_start
+            .partition_point(|&s| (s as usize) < n / 2)
+            .min(ncell);
+        let cut = self.cell_start[mid] as usize;
+        self.order.resize(n, 0);
+        let (order_a, order_b) = self.order.split_at_mut(cut);
+        let (cursor_a, cursor_b) = self.cursor.split_at_mut(mid);
+        let cell_of = &self.cell_of;
+        let mid = mid as u32;
+        crate::par::join(
+            || {
+                for (i, &c) in cell_of.iter().enumerate() {
+                    if c < mid {
+                        let k = &mut cursor_a[c as usize];
+                        order_a[*k as usize] = i as u32;
+                        *k += 1;
+                    }
+                }
+            },
+            || {
+                for (i, &c) in cell_of.iter().enumerate() {
+                    if c >= mid {
+                        let k = &mut cursor_b[(c - mid) as usize];
+                        order_b[*k as usize - cut] = i as u32;
+                        *k += 1;
+                    }
+                }
+            },
+        );
     }
 
     /// Record, per cell, whether a point of the last rebuild lies in it or
@@ -186,9 +225,7 @@ impl Grid {
     /// Tell the grid that the caller has permuted its arrays by [`Grid::order`],
     /// so that sorted position `k` is now particle `k`.
     pub fn mark_sorted(&mut self) {
-        for (k, o) in self.order.iter_mut().enumerate() {
-            *o = k as u32;
-        }
+        crate::par::for_each(&mut self.order, |k, o| *o = k as u32);
         // (cell_of, indexed by particle, is stale now; only `rebuild` reads
         // it, after recomputing it)
         self.sorted = true;
@@ -730,6 +767,39 @@ mod tests {
             for &(a, b) in &probes {
                 let p = Vec2::new(wrap(a), b);
                 prop_assert_eq!(collect(&grid, p, &mut list), collect(&marked, p, &mut list));
+            }
+        }
+    }
+
+    proptest! {
+        /// The rebuild's order is the stable sort of the points by cell
+        /// (what a serial counting sort gives), however the points fall
+        /// on the two halves it splits the work into: all in one cell,
+        /// clustered, spread, outside the grid.
+        #[test]
+        fn rebuild_order_is_the_stable_sort_by_cell(
+            pts in prop::collection::vec((-0.5f64..2.5, -0.5f64..1.5), 0..400),
+            cluster in 0.0f64..1.0,
+            period in prop::option::of(Just(2.0)),
+        ) {
+            // `cluster` pulls the points towards one spot (1: one cell)
+            let pts: Vec<Vec2> = pts
+                .iter()
+                .map(|&(x, y)| Vec2::new(x, y).lerp(Vec2::new(0.55, 0.55), cluster))
+                .collect();
+            let mut grid = Grid::new(Vec2::ZERO, Vec2::new(2.0, 1.0), 0.1, period);
+            grid.rebuild(&pts);
+            let cell = |p: Vec2| {
+                let (cx, cy) = grid.cell_coords(p);
+                cy * grid.nx + cx
+            };
+            let mut want: Vec<u32> = (0..pts.len() as u32).collect();
+            want.sort_by_key(|&i| cell(pts[i as usize]));
+            prop_assert_eq!(grid.order(), &want[..]);
+            for (c, w) in grid.cell_start.windows(2).enumerate() {
+                for &i in &grid.order()[w[0] as usize..w[1] as usize] {
+                    prop_assert_eq!(cell(pts[i as usize]), c);
+                }
             }
         }
     }

@@ -82,6 +82,53 @@ pub fn for_each_chunk<T: Send, F: Fn(usize, &mut [T]) + Sync + Send>(
     }
 }
 
+/// Run `f` (a whole time step, say) while the pool's other threads stay
+/// awake: each spins, running the pool's pending jobs (the tasks of `f`'s
+/// parallel loops) as they appear, until `f` returns. Between the loops
+/// of a step (its serial parts, the end of a loop waiting for its last
+/// task) an idle rayon thread would otherwise go to sleep after some tens
+/// of microseconds and be woken by the next loop, a system call on the
+/// critical path each time: ten or more per step, a few per cent of a
+/// small scene's step. The spinning threads only run jobs `f` would run
+/// anyway, so the results are those of `f` alone, bit for bit.
+pub fn keep_busy<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    #[cfg(feature = "parallel")]
+    {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let others = rayon::current_num_threads().saturating_sub(1);
+        if others == 0 {
+            return f();
+        }
+        let done = AtomicBool::new(false);
+        let mut out = None;
+        rayon::scope(|s| {
+            // (the thread running f may pick up a spinner of its own while
+            // it waits inside f: that spinner must return at once, or it
+            // would wait for itself)
+            let (owner, done) = (rayon::current_thread_index(), &done);
+            for _ in 0..others {
+                s.spawn(move |_| {
+                    if rayon::current_thread_index() == owner {
+                        return;
+                    }
+                    while !done.load(Ordering::Acquire) {
+                        if rayon::yield_now() != Some(rayon::Yield::Executed) {
+                            std::hint::spin_loop();
+                        }
+                    }
+                });
+            }
+            out = Some(f());
+            done.store(true, Ordering::Release);
+        });
+        out.expect("the scope ran f")
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        f()
+    }
+}
+
 /// Run `a` and `b`, in parallel where the feature allows.
 #[inline]
 pub fn join<A: FnOnce() + Send, B: FnOnce() + Send>(a: A, b: B) {
@@ -251,6 +298,38 @@ pub fn max_of<F: Fn(usize) -> f64 + Sync + Send>(n: usize, f: F) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `keep_busy` returns what its closure returns, with the parallel
+    /// loops inside it giving the serial results, on pools of 1, 2 and 3
+    /// threads, called from inside and from outside the pool, many times
+    /// in a row (a spinner that waited for itself would hang here).
+    #[test]
+    fn keep_busy_returns_the_closures_result() {
+        let want: Vec<u64> = (0..5000u64).map(|i| i * i % 7919).collect();
+        let want_max = *want.iter().max().unwrap() as f64;
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                for round in 0..200 {
+                    let got = keep_busy(|| {
+                        let mut v = vec![0u64; 5000];
+                        fill(&mut v, |i| (i as u64) * (i as u64) % 7919);
+                        let m = max_of(v.len(), |i| v[i] as f64);
+                        (v, m, round)
+                    });
+                    assert_eq!(got.0, want);
+                    assert_eq!(got.1, want_max);
+                    assert_eq!(got.2, round);
+                }
+            });
+            // from a thread outside the pool
+            let got = pool.install(|| std::thread::scope(|s| s.spawn(|| keep_busy(|| 42)).join()));
+            assert_eq!(got.unwrap(), 42);
+        }
+    }
 
     /// Every row's call sees its own row and the next, the even rows
     /// before the odd ones; over both phases each element is handed to

@@ -12,11 +12,11 @@
 //! The simulation runs in the tank's frame: a prescribed tank acceleration
 //! `a(t)` enters as the fictitious body force `−a(t)`.
 
-use crate::domain::{Domain, Placement, Side, TankMotion};
+use crate::domain::{Domain, Placed, Placement, TankMotion};
 use crate::model::Model;
 use crate::neighbors::Grid;
 use crate::particles::{Boundary, Fluid, PermuteScratch};
-use crate::{Real, Vec2};
+use crate::{Real, Vec2, par};
 use std::time::Instant;
 
 /// Material constants of the fluid.
@@ -165,6 +165,9 @@ pub struct StepError {
     pub value: String,
 }
 
+/// Particles per task of [`State::apply_domain`].
+const DOMAIN_CHUNK: usize = 2048;
+
 /// Everything but the model: particles, domain, forcing, grids, counters.
 #[derive(Clone, Debug)]
 pub struct State {
@@ -198,6 +201,8 @@ pub struct State {
     pub bgrid: Grid,
     permute: PermuteScratch,
     keep: Vec<bool>,
+    /// Per chunk of [`State::apply_domain`]: (a particle drained, clamps).
+    domain_chunks: Vec<(bool, u64)>,
 }
 
 impl State {
@@ -236,6 +241,7 @@ impl State {
             bgrid,
             permute: PermuteScratch::default(),
             keep: Vec::new(),
+            domain_chunks: Vec::new(),
         };
         s.set_radius(radius);
         s
@@ -290,62 +296,53 @@ impl State {
     /// (−[`WALL_TOLERANCE`](crate::domain::WALL_TOLERANCE)·dx: only
     /// particles that went that far past a wall plane are put back).
     pub fn apply_domain(&mut self, clamp: Option<(Real, Real)>, inset: Real) {
-        let d = &self.domain;
         let n = self.fluid.len();
-        let mut drained = false;
         self.keep.clear();
         self.keep.resize(n, true);
-        for i in 0..n {
-            let mut x = d.wrap(self.fluid.x[i]);
-            match d.placement(x, 0.0) {
-                Placement::Drained => {
-                    self.keep[i] = false;
-                    drained = true;
-                    self.outflow.count += 1;
-                    self.outflow.mass += self.fluid.m[i];
-                }
-                Placement::Escaped | Placement::Inside if clamp.is_some() => {
-                    let (an, at) = clamp.unwrap_or((0.0, 1.0));
-                    let v = &mut self.fluid.v[i];
-                    let lo = d.min + Vec2::splat(inset);
-                    let hi = d.max - Vec2::splat(inset);
-                    let mut hit = false;
-                    if !d.periodic_x {
-                        if x.x < lo.x && !d.in_outflow(Side::Left, x.y, d.min.x - x.x) {
-                            x.x = lo.x;
-                            v.x = an * v.x.abs();
-                            v.y *= at;
-                            hit = true;
-                        } else if x.x > hi.x && !d.in_outflow(Side::Right, x.y, x.x - d.max.x) {
-                            x.x = hi.x;
-                            v.x = -an * v.x.abs();
-                            v.y *= at;
-                            hit = true;
+        let Self {
+            domain: d,
+            fluid,
+            keep,
+            domain_chunks,
+            ..
+        } = self;
+        // Each particle on its own, in parallel; a chunk returns whether a
+        // particle drained and how many were clamped (a count: the same
+        // for any split).
+        par::map_chunks3(
+            &mut fluid.x,
+            &mut fluid.v,
+            keep,
+            DOMAIN_CHUNK,
+            domain_chunks,
+            |_, xs, vs, ks| {
+                let (mut drained, mut clamps) = (false, 0);
+                for ((x, v), k) in xs.iter_mut().zip(vs.iter_mut()).zip(ks.iter_mut()) {
+                    match d.place(x, v, clamp, inset) {
+                        Placed::Drained => {
+                            *k = false;
+                            drained = true;
                         }
-                    }
-                    if x.y < lo.y && !d.in_outflow(Side::Bottom, x.x, d.min.y - x.y) {
-                        x.y = lo.y;
-                        v.y = an * v.y.abs();
-                        v.x *= at;
-                        hit = true;
-                    } else if d.closed_top
-                        && x.y > hi.y
-                        && !d.in_outflow(Side::Top, x.x, x.y - d.max.y)
-                    {
-                        x.y = hi.y;
-                        v.y = -an * v.y.abs();
-                        v.x *= at;
-                        hit = true;
-                    }
-                    if hit {
-                        self.wall_clamps += 1;
+                        Placed::Clamped => clamps += 1,
+                        Placed::Kept => {}
                     }
                 }
-                _ => {}
-            }
-            self.fluid.x[i] = x;
+                (drained, clamps)
+            },
+        );
+        let mut drained = false;
+        for &(dr, c) in domain_chunks.iter() {
+            drained |= dr;
+            self.wall_clamps += c;
         }
         if drained {
+            // in index order, whatever the threads
+            for (k, &m) in self.keep.iter().zip(&self.fluid.m) {
+                if !k {
+                    self.outflow.count += 1;
+                    self.outflow.mass += m;
+                }
+            }
             self.fluid.retain(&self.keep);
         }
     }
@@ -448,7 +445,8 @@ impl World {
 
     /// Advance by one step of at most `dt_max` seconds; returns the step taken.
     pub fn step(&mut self, dt_max: Real) -> Result<Real, StepError> {
-        let dt = self.model.step(&mut self.state, dt_max);
+        let (model, state) = (&mut self.model, &mut self.state);
+        let dt = par::keep_busy(|| model.step(state, dt_max));
         self.state.dt = dt;
         self.state.time += dt;
         self.state.steps += 1;
