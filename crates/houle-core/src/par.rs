@@ -82,44 +82,60 @@ pub fn for_each_chunk<T: Send, F: Fn(usize, &mut [T]) + Sync + Send>(
     }
 }
 
-/// Run `f` (a whole time step, say) while the pool's other threads stay
-/// awake: each spins, running the pool's pending jobs (the tasks of `f`'s
-/// parallel loops) as they appear, until `f` returns. Between the loops
-/// of a step (its serial parts, the end of a loop waiting for its last
-/// task) an idle rayon thread would otherwise go to sleep after some tens
-/// of microseconds and be woken by the next loop, a system call on the
-/// critical path each time: ten or more per step, a few per cent of a
-/// small scene's step. The spinning threads only run jobs `f` would run
+/// Run `f` (a whole time step, say) while another thread of the pool
+/// stays awake: it spins, running the pool's pending jobs (the tasks of
+/// `f`'s parallel loops) as they appear, until `f` returns. Between the
+/// loops of a step (its serial parts, the end of a loop waiting for its
+/// last task) an idle rayon thread would otherwise go to sleep after some
+/// tens of microseconds and be woken by the next loop, a system call on
+/// the critical path each time: ten or more per step, a few per cent of a
+/// small scene's step. The spinning thread only runs jobs `f` would run
 /// anyway, so the results are those of `f` alone, bit for bit.
+///
+/// One spinner, for one call at a time in the process (a call made while
+/// another is running just runs `f`): a spinner must never be picked up
+/// by a thread that is inside one of the tasks `f` waits for (it would
+/// wait for `f`, and `f` for it). The spinner is the first task queued,
+/// so the first thread to steal from `f`'s thread takes it, before any of
+/// `f`'s tasks; a second spinner, or another call's, could be taken by a
+/// thread inside such a task. More threads than two sleep between loops
+/// as before.
 pub fn keep_busy<R: Send>(f: impl FnOnce() -> R + Send) -> R {
     #[cfg(feature = "parallel")]
     {
         use std::sync::atomic::{AtomicBool, Ordering};
-        let others = rayon::current_num_threads().saturating_sub(1);
-        if others == 0 {
+        /// Stores its value in the flag when dropped: at the end, or when
+        /// `f` panics (the spinner must stop, or the scope would never end).
+        struct SetOnDrop<'a>(&'a AtomicBool, bool);
+        impl Drop for SetOnDrop<'_> {
+            fn drop(&mut self) {
+                self.0.store(self.1, Ordering::Release);
+            }
+        }
+        static ACTIVE: AtomicBool = AtomicBool::new(false);
+        if rayon::current_num_threads() < 2 || ACTIVE.swap(true, Ordering::Acquire) {
             return f();
         }
+        let _inactive = SetOnDrop(&ACTIVE, false);
         let done = AtomicBool::new(false);
         let mut out = None;
         rayon::scope(|s| {
-            // (the thread running f may pick up a spinner of its own while
-            // it waits inside f: that spinner must return at once, or it
-            // would wait for itself)
+            // (the thread running f may pick the spinner up itself while
+            // it waits inside f: then it returns at once, or it would wait
+            // for itself)
             let (owner, done) = (rayon::current_thread_index(), &done);
-            for _ in 0..others {
-                s.spawn(move |_| {
-                    if rayon::current_thread_index() == owner {
-                        return;
+            s.spawn(move |_| {
+                if rayon::current_thread_index() == owner {
+                    return;
+                }
+                while !done.load(Ordering::Acquire) {
+                    if rayon::yield_now() != Some(rayon::Yield::Executed) {
+                        std::hint::spin_loop();
                     }
-                    while !done.load(Ordering::Acquire) {
-                        if rayon::yield_now() != Some(rayon::Yield::Executed) {
-                            std::hint::spin_loop();
-                        }
-                    }
-                });
-            }
+                }
+            });
+            let _done = SetOnDrop(done, true);
             out = Some(f());
-            done.store(true, Ordering::Release);
         });
         out.expect("the scope ran f")
     }
@@ -302,7 +318,9 @@ mod tests {
     /// `keep_busy` returns what its closure returns, with the parallel
     /// loops inside it giving the serial results, on pools of 1, 2 and 3
     /// threads, called from inside and from outside the pool, many times
-    /// in a row (a spinner that waited for itself would hang here).
+    /// in a row and from several threads at once (a spinner that waited
+    /// for itself or for another call's would hang here), and passes a
+    /// panic on.
     #[test]
     fn keep_busy_returns_the_closures_result() {
         let want: Vec<u64> = (0..5000u64).map(|i| i * i % 7919).collect();
@@ -328,6 +346,37 @@ mod tests {
             // from a thread outside the pool
             let got = pool.install(|| std::thread::scope(|s| s.spawn(|| keep_busy(|| 42)).join()));
             assert_eq!(got.unwrap(), 42);
+            // from several threads at once (two spinners could each wait
+            // for the other's call)
+            std::thread::scope(|s| {
+                for _ in 0..4 {
+                    s.spawn(|| {
+                        for _ in 0..50 {
+                            let v = pool.install(|| {
+                                keep_busy(|| {
+                                    let mut v = vec![0u64; 5000];
+                                    fill(&mut v, |i| (i as u64) * (i as u64) % 7919);
+                                    v
+                                })
+                            });
+                            assert_eq!(v, want);
+                        }
+                    });
+                }
+            });
+            // a panic inside comes out (the spinner stops)
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                pool.install(|| {
+                    keep_busy(|| {
+                        fill(&mut [0u8; 3000], |i| {
+                            assert!(i != 2500, "a task that fails");
+                            0
+                        })
+                    })
+                })
+            }));
+            assert!(r.is_err());
+            assert_eq!(pool.install(|| keep_busy(|| 7)), 7);
         }
     }
 
