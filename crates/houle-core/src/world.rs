@@ -165,6 +165,9 @@ pub struct StepError {
     pub value: String,
 }
 
+/// Particles per block of the health checks ([`State::check`]).
+const CHECK_BLOCK: usize = 64;
+
 /// Particles per task of [`State::apply_domain`].
 const DOMAIN_CHUNK: usize = 2048;
 
@@ -351,7 +354,36 @@ impl State {
     pub fn check(&self) -> Result<(), StepError> {
         let tol = self.domain.wall_thickness.max(self.dx);
         let f = &self.fluid;
-        for i in 0..f.len() {
+        let (lo, hi) = (self.domain.min, self.domain.max);
+        // Almost every particle passes a test without branches (finite
+        // velocity, positive finite density, inside the box, hence finite
+        // and not escaped) that the compiler vectorises; only the blocks
+        // holding one that does not are checked particle by particle, in
+        // order, so the first bad particle is the one a plain loop finds.
+        let blocks = f.x.chunks(CHECK_BLOCK).zip(f.v.chunks(CHECK_BLOCK));
+        for (b, ((xs, vs), rs)) in blocks.zip(f.rho.chunks(CHECK_BLOCK)).enumerate() {
+            let fine = xs.iter().zip(vs).zip(rs).fold(true, |ok, ((x, v), &r)| {
+                ok & (v.x.abs() < Real::INFINITY)
+                    & (v.y.abs() < Real::INFINITY)
+                    & (r > 0.0)
+                    & (r < Real::INFINITY)
+                    & (x.x >= lo.x)
+                    & (x.x <= hi.x)
+                    & (x.y >= lo.y)
+                    & (x.y <= hi.y)
+            });
+            if !fine {
+                let start = b * CHECK_BLOCK;
+                self.check_each(start..start + xs.len(), tol)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// [`State::check`] of the particles `range`, one by one.
+    fn check_each(&self, range: std::ops::Range<usize>, tol: Real) -> Result<(), StepError> {
+        let f = &self.fluid;
+        for i in range {
             let bad = if !f.x[i].is_finite() {
                 Some(("position", format!("{}", f.x[i])))
             } else if !f.v[i].is_finite() {
@@ -391,7 +423,16 @@ impl State {
             return Ok(());
         };
         let f = &self.fluid;
-        match (0..f.len()).find(|&i| !(f.rho[i] >= lo && f.rho[i] <= hi)) {
+        // whole blocks without branches first, as in `check`
+        let inside = |r: &[Real]| r.iter().fold(true, |ok, &r| ok & (r >= lo) & (r <= hi));
+        let bad = f.rho.chunks(CHECK_BLOCK).enumerate().find_map(|(b, rs)| {
+            if inside(rs) {
+                return None;
+            }
+            let k = rs.iter().position(|&r| !(r >= lo && r <= hi))?;
+            Some(b * CHECK_BLOCK + k)
+        });
+        match bad {
             None => Ok(()),
             Some(i) => Err(StepError {
                 step: self.steps,

@@ -107,3 +107,48 @@ fn wcsph_internal_state_round_trips() {
     assert!(s.world.model.internal_state().is_empty());
     assert!(s.world.model.set_internal_state(&[1.0]).is_err());
 }
+
+/// The health check reports the first bad particle in index order, with
+/// the right field, wherever the bad particles sit in its blocks of 64
+/// (first, last, two in one block, in two blocks), and passes a particle
+/// past a wall plane by less than the tolerance.
+#[test]
+fn the_check_finds_the_first_bad_particle() {
+    let b = load("dam-break", &["domain.dx=0.05".into()]).unwrap();
+    let n = b.world.state.fluid.len();
+    assert!(n > 200);
+    type Spoil = fn(&mut houle_core::Fluid, usize);
+    let spoils: [(&str, Spoil); 5] = [
+        ("position", |f, i| f.x[i].y = Real::NAN),
+        ("velocity", |f, i| f.v[i].x = Real::INFINITY),
+        ("density", |f, i| f.rho[i] = 0.0),
+        ("density", |f, i| f.rho[i] = Real::NAN),
+        ("escaped", |f, i| f.x[i].x = -1.0),
+    ];
+    for (a, c) in [
+        (0, 1),
+        (63, 64),
+        (64, 127),
+        (5, 70),
+        (n - 2, n - 1),
+        (130, n - 1),
+    ] {
+        for (field, spoil) in spoils {
+            let mut s = b.world.state.clone();
+            assert!(s.check().is_ok());
+            spoil(&mut s.fluid, a);
+            (spoils[(a + c) % 5].1)(&mut s.fluid, c);
+            let e = s.check().unwrap_err();
+            assert_eq!((e.field, e.particle), (field, s.fluid.id[a]), "{a}, {c}");
+        }
+    }
+    // just past the left wall plane (by a tenth of dx): not escaped
+    let mut s = b.world.state.clone();
+    s.fluid.x[100].x = s.domain.min.x - 0.1 * s.dx;
+    assert!(s.check().is_ok());
+    // a density out of range in the last block
+    s.fluid.rho[n - 1] = 2000.0;
+    let e = s.check_density(Some((500.0, 1500.0)), None).unwrap_err();
+    assert_eq!(e.particle, s.fluid.id[n - 1]);
+    assert!(s.check_density(Some((500.0, 2500.0)), None).is_ok());
+}
