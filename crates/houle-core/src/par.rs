@@ -292,6 +292,70 @@ pub fn for_each2<A: Send, B: Send, F: Fn(usize, &mut A, &mut B) + Sync + Send>(
     }
 }
 
+/// Call `f(i, &mut a[i], &mut b[i], &mut c[i], &mut d[i])` for every `i`.
+#[inline]
+pub fn for_each4<A, B, C, D, F>(a: &mut [A], b: &mut [B], c: &mut [C], d: &mut [D], f: F)
+where
+    A: Send,
+    B: Send,
+    C: Send,
+    D: Send,
+    F: Fn(usize, &mut A, &mut B, &mut C, &mut D) + Sync + Send,
+{
+    assert!(a.len() == b.len() && b.len() == c.len() && c.len() == d.len());
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        a.par_iter_mut()
+            .zip(b.par_iter_mut())
+            .zip(c.par_iter_mut())
+            .zip(d.par_iter_mut())
+            .with_min_len(256)
+            .enumerate()
+            .for_each(|(i, (((w, x), y), z))| f(i, w, x, y, z));
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        let it = a
+            .iter_mut()
+            .zip(b.iter_mut())
+            .zip(c.iter_mut())
+            .zip(d.iter_mut());
+        for (i, (((w, x), y), z)) in it.enumerate() {
+            f(i, w, x, y, z);
+        }
+    }
+}
+
+/// Call `(p, q) = f(i, &mut a[i], &mut b[i])` for every `i` and return
+/// the maxima of the `p` and of the `q` (0 when empty): deterministic, as
+/// [`max_of`].
+#[inline]
+pub fn for_each2_max<A, B, F>(a: &mut [A], b: &mut [B], f: F) -> (f64, f64)
+where
+    A: Send,
+    B: Send,
+    F: Fn(usize, &mut A, &mut B) -> (f64, f64) + Sync + Send,
+{
+    assert!(a.len() == b.len());
+    let max2 = |(p, q): (f64, f64), (r, s): (f64, f64)| (p.max(r), q.max(s));
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        a.par_iter_mut()
+            .zip(b.par_iter_mut())
+            .with_min_len(256)
+            .enumerate()
+            .map(|(i, (x, y))| f(i, x, y))
+            .reduce(|| (0.0, 0.0), max2)
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        let it = a.iter_mut().zip(b.iter_mut()).enumerate();
+        it.map(|(i, (x, y))| f(i, x, y)).fold((0.0, 0.0), max2)
+    }
+}
+
 /// Maximum of `f(i)` over `0..n` (0 when n = 0). `max` is order-independent,
 /// so this is deterministic in parallel too.
 #[inline]

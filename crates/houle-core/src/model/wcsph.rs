@@ -293,12 +293,6 @@ impl Wcsph {
         });
     }
 
-    /// Tait EOS for every fluid particle.
-    fn eos(s: &mut State) {
-        let mat = &s.material;
-        par::fill(&mut s.fluid.p, |i| mat.pressure(s.fluid.rho[i]));
-    }
-
     /// Adami et al. (2012) wall pressure, density and ghost velocity:
     /// `p_w = (Σ_f p_f W_wf + (g − a_w)·Σ_f ρ_f x_wf W_wf)/Σ_f W_wf`.
     fn wall_pass(&mut self, s: &mut State, t: Real) {
@@ -353,8 +347,19 @@ impl Wcsph {
     }
 
     /// Density rate of every fluid particle at time `t` (continuity with
-    /// δ-SPH diffusion against fluid, continuity against walls).
-    fn continuity_pass(&self, s: &mut State, t: Real, inv_rho: &[Real], grad_rho: &[Vec2]) {
+    /// δ-SPH diffusion against fluid, continuity against walls), then per
+    /// particle the update `ρ ← ρ + dt·dρ/dt` (kept ≥ `rho_min`), the EOS
+    /// and `inv_rho = 1/ρ`. With the pairs once, the walls' part and the
+    /// update are one loop: the walls' part reads no fluid density.
+    fn continuity_update(
+        &self,
+        s: &mut State,
+        t: Real,
+        dt: Real,
+        rho_min: Real,
+        inv_rho: &mut [Real],
+        grad_rho: &[Vec2],
+    ) {
         let c = self.coeffs(s, t);
         let State {
             fluid,
@@ -362,41 +367,74 @@ impl Wcsph {
             grid,
             bgrid,
             domain,
+            material,
             ..
         } = s;
-        let ctx = PassCtx {
+        let pairs = self.pairs_once && grid.forward_ready();
+        let (mut drho, mut rho, mut p) = (
+            std::mem::take(&mut fluid.drho),
+            std::mem::take(&mut fluid.rho),
+            std::mem::take(&mut fluid.p),
+        );
+        // what the walls' part reads (no fluid density)
+        let walls = PassCtx {
             c,
             // ρ^H_ij = ρ0 g·x_ij / c0² (Fourtakas et al. 2019)
             hydro: c.hydro.map(|g| g * (c.rho0 / (c.c0 * c.c0))),
             body: Vec2::ZERO,
             x: &fluid.x,
             v: &fluid.v,
-            rho: &fluid.rho,
-            p: &fluid.p,
+            rho: &[],
+            p: &[],
             m: &fluid.m,
-            inv_rho,
-            grad_rho,
+            inv_rho: &[],
+            grad_rho: &[],
             b: boundary,
             grid,
             bgrid,
             domain,
         };
-        if self.pairs_once && grid.forward_ready() {
-            pairs_once(
-                grid,
-                &mut fluid.drho,
-                |r, nb, out| continuity_row(&ctx, nb, r, out),
-                |i, d, nb| continuity_at(&ctx, nb, i, d, true),
-            );
-        } else {
-            par::fill(&mut fluid.drho, |i| {
-                NeighborList::with(|nb| continuity_at(&ctx, nb, i, 0.0, false))
-            });
+        {
+            let all = PassCtx {
+                rho: &rho,
+                p: &p,
+                inv_rho,
+                grad_rho,
+                ..walls
+            };
+            if pairs {
+                pairs_rows(grid, &mut drho, |r, nb, out| {
+                    continuity_row(&all, nb, r, out)
+                });
+            } else {
+                par::fill(&mut drho, |i| {
+                    NeighborList::with(|nb| continuity_at(&all, nb, i, 0.0, false))
+                });
+            }
         }
+        par::for_each4(&mut drho, &mut rho, &mut p, inv_rho, |i, d, r, p, inv| {
+            if pairs {
+                *d = NeighborList::with(|nb| continuity_at(&walls, nb, i, *d, true));
+            }
+            *r = (*r + dt * *d).max(rho_min);
+            *p = material.pressure(*r);
+            *inv = 1.0 / *r;
+        });
+        (fluid.drho, fluid.rho, fluid.p) = (drho, rho, p);
     }
 
-    /// Acceleration of every fluid particle at time `t`.
-    fn momentum_pass(&self, s: &mut State, t: Real, inv_rho: &[Real]) {
+    /// Acceleration of every fluid particle at time `t`; with `kick =
+    /// Some(k)`, then `v += k·a`. Returns the largest |v| (after the kick)
+    /// and |a|. With the pairs once, the walls' part, the kick and the
+    /// maxima are one loop: the walls' part reads no other particle's
+    /// velocity.
+    fn momentum_kick(
+        &self,
+        s: &mut State,
+        t: Real,
+        inv_rho: &[Real],
+        kick: Option<Real>,
+    ) -> (Real, Real) {
         let c = self.coeffs(s, t);
         let body = s.forcing.total(t);
         let State {
@@ -407,12 +445,16 @@ impl Wcsph {
             domain,
             ..
         } = s;
-        let ctx = PassCtx {
+        let pairs = self.pairs_once && grid.forward_ready();
+        let (mut a, mut v) = (std::mem::take(&mut fluid.a), std::mem::take(&mut fluid.v));
+        // what the walls' part reads (no velocity but particle i's own,
+        // passed to it)
+        let walls = PassCtx {
             c,
             hydro: None,
             body,
             x: &fluid.x,
-            v: &fluid.v,
+            v: &[],
             rho: &fluid.rho,
             p: &fluid.p,
             m: &fluid.m,
@@ -423,55 +465,67 @@ impl Wcsph {
             bgrid,
             domain,
         };
-        if self.pairs_once && grid.forward_ready() {
-            pairs_once(
-                grid,
-                &mut fluid.a,
-                |r, nb, out| momentum_row(&ctx, nb, r, out),
-                |i, a, nb| momentum_at(&ctx, nb, i, a, true),
-            );
-        } else {
-            par::fill(&mut fluid.a, |i| {
-                NeighborList::with(|nb| momentum_at(&ctx, nb, i, Vec2::ZERO, false))
-            });
+        {
+            let all = PassCtx { v: &v, ..walls };
+            if pairs {
+                pairs_rows(grid, &mut a, |r, nb, out| momentum_row(&all, nb, r, out));
+            } else {
+                par::fill(&mut a, |i| {
+                    NeighborList::with(|nb| momentum_at(&all, nb, i, all.v[i], Vec2::ZERO, false))
+                });
+            }
         }
+        let maxima = par::for_each2_max(&mut a, &mut v, |i, a, v| {
+            if pairs {
+                *a = NeighborList::with(|nb| momentum_at(&walls, nb, i, *v, *a, true));
+            }
+            if let Some(k) = kick {
+                *v += *a * k;
+            }
+            (v.length(), a.length())
+        });
+        (fluid.a, fluid.v) = (a, v);
+        maxima
     }
 
     /// At the current positions: continuity (and, with `dt`, the density
-    /// update `ρ += dt·dρ/dt`), EOS, walls, momentum.
-    fn evaluate(&mut self, s: &mut State, t: Real, dt: Real, lap: &mut Lap) {
+    /// update `ρ += dt·dρ/dt`), EOS, walls, momentum, and with `kick`
+    /// the kick `v += kick·a`; returns the largest |v| and |a| after it.
+    fn evaluate(
+        &mut self,
+        s: &mut State,
+        t: Real,
+        dt: Real,
+        kick: Option<Real>,
+        lap: &mut Lap,
+    ) -> (Real, Real) {
         s.rebuild_fluid_grid();
         lap.lap(&mut s.timers.neighbors);
-        Self::inverse_densities(s, &mut self.inv_rho);
+        let mut inv_rho = std::mem::take(&mut self.inv_rho);
+        Self::inverse_densities(s, &mut inv_rho);
         if self.params.choice("diffusion") == "antuono2010" {
             let k = self.kernel_of(s);
-            Self::density_gradients(s, k, &self.inv_rho, &mut self.grad_rho);
+            Self::density_gradients(s, k, &inv_rho, &mut self.grad_rho);
         }
-        self.continuity_pass(s, t, &self.inv_rho, &self.grad_rho);
-        {
-            let rho_min = if self.params.choice("tension") == "clamp" {
-                s.material.rho0
-            } else {
-                0.0
-            };
-            let f = &mut s.fluid;
-            let drho = &f.drho;
-            par::for_each(&mut f.rho, |i, r| *r = (*r + dt * drho[i]).max(rho_min));
-        }
-        Self::eos(s);
+        let rho_min = if self.params.choice("tension") == "clamp" {
+            s.material.rho0
+        } else {
+            0.0
+        };
+        self.continuity_update(s, t, dt, rho_min, &mut inv_rho, &self.grad_rho);
         self.wall_pass(s, t);
         lap.lap(&mut s.timers.density);
-        Self::inverse_densities(s, &mut self.inv_rho);
-        self.momentum_pass(s, t, &self.inv_rho);
+        let maxima = self.momentum_kick(s, t, &inv_rho, kick);
+        self.inv_rho = inv_rho;
         lap.lap(&mut s.timers.forces);
+        maxima
     }
 
-    fn next_dt(&self, s: &State) -> Real {
+    /// The next time step from the largest |v| and |a|:
+    /// `cfl·min(h/(c0 + |v|max), sqrt(h/|a|max), h²/(2ν))`.
+    fn next_dt(&self, s: &State, vmax: Real, amax: Real) -> Real {
         let h = self.kernel_of(s).h;
         let cfl = self.params.real("cfl");
-        let f = &s.fluid;
-        let vmax = par::max_of(f.len(), |i| f.v[i].length());
-        let amax = par::max_of(f.len(), |i| f.a[i].length());
         let mut dt = cfl * h / (s.material.c0 + vmax);
         if amax > 0.0 {
             dt = dt.min(cfl * (h / amax).sqrt());
@@ -483,15 +537,14 @@ impl Wcsph {
     }
 }
 
-/// A pass with its fluid pairs evaluated once each (Newton's third law):
-/// `row(r, list, out)` adds the pairs of cell row `r` into its rows of
-/// `out` (rows in the two phases of [`par::rows_two_phase`]), then
-/// `finish(i, value, list)` adds what is summed per particle (the walls).
-fn pairs_once<T: Copy + Send + Sync>(
+/// The fluid pairs of a pass, each once (Newton's third law): `row(r,
+/// list, out)` adds the pairs of cell row `r` into its rows of `out`
+/// (rows in the two phases of [`par::rows_two_phase`]); what is summed
+/// per particle (the walls) is the caller's to add.
+fn pairs_rows<T: Send>(
     grid: &Grid,
     out: &mut [T],
     row: impl Fn(usize, &mut NeighborList, &mut [T]) + Sync,
-    finish: impl Fn(usize, T, &mut NeighborList) -> T + Sync + Send,
 ) {
     par::rows_two_phase(
         out,
@@ -499,7 +552,6 @@ fn pairs_once<T: Copy + Send + Sync>(
         |r| grid.row_start(r),
         |r, o| NeighborList::with(|nb| row(r, nb, o)),
     );
-    par::for_each(out, |i, v| *v = NeighborList::with(|nb| finish(i, *v, nb)));
 }
 
 /// What the per-particle bodies of the continuity and momentum passes read.
@@ -666,9 +718,9 @@ simd::multiversion! {
     /// Acceleration of fluid particle `i`: pressure, artificial and laminar
     /// viscosity against the fluid and the walls, the walls' contact
     /// repulsion and the body force.
-    fn momentum_at(ctx: &PassCtx<'_>, nb: &mut NeighborList, i: usize, fluid: Vec2, pairs: bool) -> Vec2 {
-        let PassCtx { c, x: fx, v: fv, rho: frho, p: fp, b, .. } = ctx;
-        let (xi, vi, rhoi, pi) = (fx[i], fv[i], frho[i], fp[i]);
+    fn momentum_at(ctx: &PassCtx<'_>, nb: &mut NeighborList, i: usize, vi: Vec2, fluid: Vec2, pairs: bool) -> Vec2 {
+        let PassCtx { c, x: fx, rho: frho, p: fp, b, .. } = ctx;
+        let (xi, rhoi, pi) = (fx[i], frho[i], fp[i]);
         let a = ctx.body + ctx.domain.contact(xi, c.contact_range) * c.contact_accel;
         // a_i = g − Σ_j m_j ((p_i + p_j)/(ρ_i ρ_j) + Π_ij) ∇W_ij
         //         + Σ_j m_j ν(ρ_i + ρ_j)/(ρ_i ρ_j) (x_ij·∇W_ij)/(r² + η²) v_ij
@@ -737,8 +789,8 @@ impl Model for Wcsph {
     fn init(&mut self, s: &mut State) {
         let mut lap = Lap::start();
         let t = s.time;
-        self.evaluate(s, t, 0.0, &mut lap);
-        self.dt_next = self.next_dt(s);
+        let (vmax, amax) = self.evaluate(s, t, 0.0, None, &mut lap);
+        self.dt_next = self.next_dt(s, vmax, amax);
         s.dt = self.dt_next;
     }
     fn step(&mut self, s: &mut State, dt_max: Real) -> Real {
@@ -757,13 +809,8 @@ impl Model for Wcsph {
         s.apply_domain(Some((0.0, 1.0)), -crate::domain::WALL_TOLERANCE * s.dx);
         lap.lap(&mut s.timers.integrate);
         let t1 = s.time + dt;
-        self.evaluate(s, t1, dt, &mut lap);
-        {
-            let f = &mut s.fluid;
-            let a = &f.a;
-            par::for_each(&mut f.v, |i, v| *v += a[i] * half);
-        }
-        self.dt_next = self.next_dt(s);
+        let (vmax, amax) = self.evaluate(s, t1, dt, Some(half), &mut lap);
+        self.dt_next = self.next_dt(s, vmax, amax);
         lap.lap(&mut s.timers.integrate);
         dt
     }
@@ -902,10 +949,12 @@ mod tests {
                 let mut m = Wcsph::new(params);
                 m.pairs_once = once;
                 let mut lap = Lap::start();
-                m.evaluate(&mut s, 0.0, 1e-4, &mut lap);
-                (s.fluid.a.clone(), s.fluid.drho.clone())
+                // (with the kick of the step: the pairs-once path does it in
+                // the loop of the walls' part)
+                m.evaluate(&mut s, 0.0, 1e-4, Some(5e-5), &mut lap);
+                (s.fluid.a.clone(), s.fluid.drho.clone(), s.fluid.v.clone())
             };
-            let ((a1, d1), (a0, d0)) = (run(true), run(false));
+            let ((a1, d1, v1), (a0, d0, v0)) = (run(true), run(false));
             let amax = a0.iter().map(|a| a.length()).fold(0.0, Real::max);
             let dmax = d0.iter().map(|d| d.abs()).fold(0.0, Real::max);
             assert!(amax > 0.0 && dmax > 0.0);
@@ -917,6 +966,12 @@ mod tests {
                 assert!(
                     (d1[i] - d0[i]).abs() <= 1e-12 * dmax,
                     "{diffusion} drho {i}"
+                );
+                // v = v_0 + 5e-5·a: the difference of the a, plus the
+                // rounding of a sum of magnitude ≤ 1
+                assert!(
+                    (v1[i] - v0[i]).length() <= 5e-5 * 1e-12 * amax + 1e-15,
+                    "{diffusion} v {i}"
                 );
             }
         }
