@@ -356,6 +356,24 @@ where
     }
 }
 
+/// The wrapping sum of `f(c)` over `0..n`: a sum of integers, the same in
+/// any order, so deterministic in parallel too.
+#[inline]
+pub fn sum_u64<F: Fn(usize) -> u64 + Sync + Send>(n: usize, f: F) -> u64 {
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        (0..n)
+            .into_par_iter()
+            .map(f)
+            .reduce(|| 0, u64::wrapping_add)
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        (0..n).map(f).fold(0, u64::wrapping_add)
+    }
+}
+
 /// Maximum of `f(i)` over `0..n` (0 when n = 0). `max` is order-independent,
 /// so this is deterministic in parallel too.
 #[inline]

@@ -322,19 +322,21 @@ pub struct Dfsph {
     pairs_key: u64,
 }
 
-/// A fingerprint of the fluid and wall positions (FNV-1a over their bits,
-/// in four interleaved streams so that the multiplications do not wait on
-/// each other, then the streams folded in order): the step rebuilds the
-/// pairs, ρ and α when something outside the model (an edit in the
-/// sandbox) moved particles since they were built.
+/// A fingerprint of the fluid and wall positions: FNV-1a over the bits of
+/// each chunk of [`KEY_CHUNK`] positions, seeded with the array and the
+/// chunk (in four interleaved streams so that the multiplications do not
+/// wait on each other), the chunks' hashes summed (in parallel: a sum
+/// does not depend on the order). The step rebuilds the pairs, ρ and α
+/// when something outside the model (an edit in the sandbox) moved
+/// particles since they were built.
 fn positions_key(s: &State) -> u64 {
     const PRIME: u64 = 0x0000_0100_0000_01b3;
     let eat = |h: u64, v: u64| (h ^ v).wrapping_mul(PRIME);
-    let mut h = [0xcbf2_9ce4_8422_2325u64; 4];
-    for (k, h) in h.iter_mut().enumerate() {
-        *h = eat(*h, k as u64);
-    }
-    for x in [&s.fluid.x, &s.boundary.x] {
+    let chunk_hash = |x: &[Vec2], seed: u64| {
+        let mut h = [0xcbf2_9ce4_8422_2325u64; 4];
+        for (k, h) in h.iter_mut().enumerate() {
+            *h = eat(eat(*h, k as u64), seed);
+        }
         let mut quads = x.chunks_exact(4);
         for q in &mut quads {
             for (h, p) in h.iter_mut().zip(q) {
@@ -344,11 +346,21 @@ fn positions_key(s: &State) -> u64 {
         for (h, p) in h.iter_mut().zip(quads.remainder()) {
             *h = eat(eat(*h, p.x.to_bits()), p.y.to_bits());
         }
+        h[1..].iter().fold(h[0], |k, &h| eat(k, h))
+    };
+    let mut key = 0u64;
+    for (a, x) in [&s.fluid.x, &s.boundary.x].into_iter().enumerate() {
+        key = key.wrapping_add(par::sum_u64(x.len().div_ceil(KEY_CHUNK), |c| {
+            let part = &x[c * KEY_CHUNK..((c + 1) * KEY_CHUNK).min(x.len())];
+            chunk_hash(part, ((a as u64) << 32) | c as u64)
+        }));
     }
-    let mut key = eat(h[0], s.fluid.len() as u64);
-    key = eat(key, s.boundary.len() as u64);
-    h[1..].iter().fold(key, |k, &h| eat(k, h))
+    key = eat(key, s.fluid.len() as u64);
+    eat(key, s.boundary.len() as u64)
 }
+
+/// Positions per chunk of [`positions_key`].
+const KEY_CHUNK: usize = 4096;
 
 impl Dfsph {
     /// With parameters from [`PARAMS`].
@@ -498,12 +510,18 @@ impl Dfsph {
     fn rebuild_grid(&mut self, s: &mut State) {
         s.grid.rebuild(&s.fluid.x);
         let order = s.grid.order();
-        for a in [&mut self.kappa, &mut self.kappa_v] {
-            self.tmp.clear();
-            self.tmp.extend(order.iter().map(|&k| a[k as usize]));
-            std::mem::swap(a, &mut self.tmp);
-        }
-        s.fluid.permute(order, &mut self.permute);
+        let (fluid, scratch) = (&mut s.fluid, &mut self.permute);
+        let (kappa, kappa_v, tmp) = (&mut self.kappa, &mut self.kappa_v, &mut self.tmp);
+        par::join(
+            || fluid.permute(order, scratch),
+            || {
+                for a in [kappa, kappa_v] {
+                    tmp.clear();
+                    tmp.extend(order.iter().map(|&k| a[k as usize]));
+                    std::mem::swap(a, tmp);
+                }
+            },
+        );
         s.grid.mark_sorted();
         self.ids.clear();
         self.ids.extend_from_slice(&s.fluid.id);
