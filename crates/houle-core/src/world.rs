@@ -171,6 +171,33 @@ const CHECK_BLOCK: usize = 64;
 /// Particles per task of [`State::apply_domain`].
 const DOMAIN_CHUNK: usize = 2048;
 
+crate::simd::multiversion! {
+    /// The first block of [`CHECK_BLOCK`] particles from block `from` on
+    /// that holds one failing the test without branches of
+    /// [`State::check`] (finite velocity, positive finite density, inside
+    /// `[lo, hi]`), or the number of blocks; compiled for AVX-512 where
+    /// the CPU has it (the check is serial).
+    fn first_unfit_block(x: &[Vec2], v: &[Vec2], rho: &[Real], lo: Vec2, hi: Vec2, from: usize) -> usize {
+        let blocks = x.chunks(CHECK_BLOCK).zip(v.chunks(CHECK_BLOCK)).zip(rho.chunks(CHECK_BLOCK));
+        for (b, ((xs, vs), rs)) in blocks.enumerate().skip(from) {
+            let fine = xs.iter().zip(vs).zip(rs).fold(true, |ok, ((x, v), &r)| {
+                ok & (v.x.abs() < Real::INFINITY)
+                    & (v.y.abs() < Real::INFINITY)
+                    & (r > 0.0)
+                    & (r < Real::INFINITY)
+                    & (x.x >= lo.x)
+                    & (x.x <= hi.x)
+                    & (x.y >= lo.y)
+                    & (x.y <= hi.y)
+            });
+            if !fine {
+                return b;
+            }
+        }
+        x.len().div_ceil(CHECK_BLOCK)
+    }
+}
+
 /// Everything but the model: particles, domain, forcing, grids, counters.
 #[derive(Clone, Debug)]
 pub struct State {
@@ -360,24 +387,17 @@ impl State {
         // and not escaped) that the compiler vectorises; only the blocks
         // holding one that does not are checked particle by particle, in
         // order, so the first bad particle is the one a plain loop finds.
-        let blocks = f.x.chunks(CHECK_BLOCK).zip(f.v.chunks(CHECK_BLOCK));
-        for (b, ((xs, vs), rs)) in blocks.zip(f.rho.chunks(CHECK_BLOCK)).enumerate() {
-            let fine = xs.iter().zip(vs).zip(rs).fold(true, |ok, ((x, v), &r)| {
-                ok & (v.x.abs() < Real::INFINITY)
-                    & (v.y.abs() < Real::INFINITY)
-                    & (r > 0.0)
-                    & (r < Real::INFINITY)
-                    & (x.x >= lo.x)
-                    & (x.x <= hi.x)
-                    & (x.y >= lo.y)
-                    & (x.y <= hi.y)
-            });
-            if !fine {
-                let start = b * CHECK_BLOCK;
-                self.check_each(start..start + xs.len(), tol)?;
+        let n = f.len();
+        let mut from = 0;
+        loop {
+            let b = first_unfit_block(&f.x, &f.v, &f.rho, lo, hi, from);
+            let start = b * CHECK_BLOCK;
+            if start >= n {
+                return Ok(());
             }
+            self.check_each(start..(start + CHECK_BLOCK).min(n), tol)?;
+            from = b + 1;
         }
-        Ok(())
     }
 
     /// [`State::check`] of the particles `range`, one by one.
