@@ -21,6 +21,29 @@ pub fn fill<T: Send, F: Fn(usize) -> T + Sync + Send>(out: &mut [T], f: F) {
     }
 }
 
+/// Fill `out[i] = f(i)` for every `i`, in tasks of at most `max`
+/// elements: for elements of uneven cost (rayon splits the first thread's
+/// share further only when another thread takes part of it, so without a
+/// bound the costly end of the range can stay on one thread).
+#[inline]
+pub fn fill_split<T: Send, F: Fn(usize) -> T + Sync + Send>(out: &mut [T], max: usize, f: F) {
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        out.par_iter_mut()
+            .with_max_len(max.max(1))
+            .enumerate()
+            .for_each(|(i, o)| *o = f(i));
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        let _ = max;
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = f(i);
+        }
+    }
+}
+
 /// Call `f(i, &mut out[i])` for every `i`.
 #[inline]
 pub fn for_each<T: Send, F: Fn(usize, &mut T) + Sync + Send>(out: &mut [T], f: F) {
@@ -292,7 +315,12 @@ pub fn for_each2<A: Send, B: Send, F: Fn(usize, &mut A, &mut B) + Sync + Send>(
     }
 }
 
-/// Call `f(i, &mut a[i], &mut b[i], &mut c[i], &mut d[i])` for every `i`.
+/// The largest task of the loops over particles of uneven cost.
+pub const UNEVEN_MAX: usize = 512;
+
+/// Call `f(i, &mut a[i], &mut b[i], &mut c[i], &mut d[i])` for every `i`,
+/// in tasks of at most [`UNEVEN_MAX`] elements (the per-particle wall
+/// terms: costly near the walls, cheap elsewhere).
 #[inline]
 pub fn for_each4<A, B, C, D, F>(a: &mut [A], b: &mut [B], c: &mut [C], d: &mut [D], f: F)
 where
@@ -310,7 +338,8 @@ where
             .zip(b.par_iter_mut())
             .zip(c.par_iter_mut())
             .zip(d.par_iter_mut())
-            .with_min_len(256)
+            .with_min_len(64)
+            .with_max_len(UNEVEN_MAX)
             .enumerate()
             .for_each(|(i, (((w, x), y), z))| f(i, w, x, y, z));
     }
@@ -329,7 +358,7 @@ where
 
 /// Call `(p, q) = f(i, &mut a[i], &mut b[i])` for every `i` and return
 /// the maxima of the `p` and of the `q` (0 when empty): deterministic, as
-/// [`max_of`].
+/// [`max_of`]. Tasks of at most [`UNEVEN_MAX`] elements, as [`for_each4`].
 #[inline]
 pub fn for_each2_max<A, B, F>(a: &mut [A], b: &mut [B], f: F) -> (f64, f64)
 where
@@ -344,7 +373,8 @@ where
         use rayon::prelude::*;
         a.par_iter_mut()
             .zip(b.par_iter_mut())
-            .with_min_len(256)
+            .with_min_len(64)
+            .with_max_len(UNEVEN_MAX)
             .enumerate()
             .map(|(i, (x, y))| f(i, x, y))
             .reduce(|| (0.0, 0.0), max2)

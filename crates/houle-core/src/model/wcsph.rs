@@ -305,7 +305,8 @@ impl Wcsph {
             mat.p_background
         };
         self.walls.resize(b.len(), WallState::default());
-        par::fill(&mut self.walls, |w| {
+        // (costly near the fluid, free elsewhere: small tasks)
+        par::fill_split(&mut self.walls, 64, |w| {
             let zero = (0.0, 0.0, Vec2::ZERO, Vec2::ZERO);
             let (sw, sp, srx, sv) =
                 grid.fold_neighbors(b.x[w], &f.x, zero, |(sw, sp, srx, sv), j, x_wf, r2| {
