@@ -8,6 +8,9 @@
 //! `dx = 1/round(sqrt(N/2))` (so that the column holds about N particles),
 //! runs a few untimed warm-up steps, then times a fixed number of steps,
 //! `--repeat` times in a row, and keeps the fastest of these runs.
+//! `dfsph` takes its largest step scaled with dx below the 10k spacing
+//! ([`dfsph_dt_max`]): with the default, its start from rest fails at
+//! 100k particles.
 //! Thread counts run in separate rayon pools of this process
 //! (`ThreadPool::install`), so `--threads 1,2` compares the two in one run.
 //!
@@ -161,8 +164,19 @@ pub fn spacing_for(n: usize) -> f64 {
     1.0 / per_metre
 }
 
+/// The largest `dfsph` time step at spacing `dx`: the model's default
+/// (0.005 s, the step of the fluid at rest) at the 10k spacing, scaled
+/// with dx below it. With the default at every spacing the column's
+/// start from rest fails within 8 steps at 100k particles (the Jacobi
+/// solve's limit at fine resolution, docs/validation.md §9); the scaled
+/// step keeps the acoustic-free first steps as hard to solve as at 10k.
+pub fn dfsph_dt_max(dx: f64) -> f64 {
+    0.005 * (dx / spacing_for(10_000)).min(1.0)
+}
+
 /// The dam-break world for `model` at spacing `dx`: the preset's `[model]`
-/// table for `wcsph`, the model's defaults otherwise.
+/// table for `wcsph`, the model's defaults otherwise (for `dfsph`,
+/// `dt_max` from [`dfsph_dt_max`]).
 fn dam_break(model: ModelKind, dx: f64) -> Result<World, String> {
     let preset = houle_scene::preset("dam-break").ok_or("the dam-break preset is missing")?;
     let file = "preset dam-break";
@@ -172,6 +186,9 @@ fn dam_break(model: ModelKind, dx: f64) -> Result<World, String> {
     if preset_kind != model.name() {
         let mut t = toml::Table::new();
         t.insert("kind".into(), toml::Value::String(model.name().into()));
+        if model == ModelKind::Dfsph {
+            t.insert("dt_max".into(), toml::Value::Float(dfsph_dt_max(dx)));
+        }
         sc.model = t;
     }
     let built = sc.build(file).map_err(|e| e.to_string())?;
@@ -426,7 +443,7 @@ pub fn main(args: BenchArgs) -> ExitCode {
             .collect();
         let doc = json!({
             "bench": "dam-break",
-            "scene": "column 1 x 2 m in a 4 x 3 m tank (preset dam-break), dx = 1/round(sqrt(N/2))",
+            "scene": "column 1 x 2 m in a 4 x 3 m tank (preset dam-break), dx = 1/round(sqrt(N/2)); dfsph: model.dt_max = 0.005 s x dx/dx(10k), at most 0.005 s",
             "houle_version": env!("CARGO_PKG_VERSION"),
             "machine": machine(),
             "load_average_start": load_start,
@@ -459,6 +476,21 @@ pub fn main(args: BenchArgs) -> ExitCode {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// dfsph's largest step: the model's default at the 10k spacing and
+    /// coarser, proportional to dx below it, and what the world gets.
+    #[test]
+    fn dfsph_dt_max_scales_with_dx() {
+        let dx10k = spacing_for(10_000);
+        assert_eq!(dfsph_dt_max(dx10k), 0.005);
+        assert_eq!(dfsph_dt_max(0.1), 0.005);
+        let dx100k = spacing_for(100_000);
+        assert!((dfsph_dt_max(dx100k) - 0.005 * dx100k / dx10k).abs() < 1e-15);
+        let w = dam_break(ModelKind::Dfsph, dx100k).unwrap();
+        assert_eq!(w.model.params().real("dt_max"), dfsph_dt_max(dx100k));
+        let w = dam_break(ModelKind::Dfsph, 0.05).unwrap();
+        assert_eq!(w.model.params().real("dt_max"), 0.005);
+    }
 
     #[test]
     fn counts_parse_with_suffixes() {
