@@ -326,9 +326,8 @@ impl State {
     /// (−[`WALL_TOLERANCE`](crate::domain::WALL_TOLERANCE)·dx: only
     /// particles that went that far past a wall plane are put back).
     pub fn apply_domain(&mut self, clamp: Option<(Real, Real)>, inset: Real) {
-        let n = self.fluid.len();
-        self.keep.clear();
-        self.keep.resize(n, true);
+        // (every flag is written below: sized, not cleared)
+        self.keep.resize(self.fluid.len(), true);
         let Self {
             domain: d,
             fluid,
@@ -348,14 +347,10 @@ impl State {
             |_, xs, vs, ks| {
                 let (mut drained, mut clamps) = (false, 0);
                 for ((x, v), k) in xs.iter_mut().zip(vs.iter_mut()).zip(ks.iter_mut()) {
-                    match d.place(x, v, clamp, inset) {
-                        Placed::Drained => {
-                            *k = false;
-                            drained = true;
-                        }
-                        Placed::Clamped => clamps += 1,
-                        Placed::Kept => {}
-                    }
+                    let placed = d.place(x, v, clamp, inset);
+                    *k = placed != Placed::Drained;
+                    drained |= !*k;
+                    clamps += u64::from(placed == Placed::Clamped);
                 }
                 (drained, clamps)
             },
