@@ -172,6 +172,28 @@ impl Kernel {
         }
     }
 
+    /// [`Kernel::grad_factors`] over whole groups of 8 (`r2` and `out` as
+    /// long, a multiple of 8): the same values, without a remainder loop,
+    /// for blocks padded past their last neighbour (whatever the padding
+    /// holds, its factors are computed and ignored).
+    #[inline]
+    pub fn grad_factors_lanes(&self, r2: &[Real], out: &mut [Real]) {
+        assert!(r2.len() == out.len() && r2.len().is_multiple_of(8));
+        match self.kind {
+            KernelKind::WendlandC2 => {
+                let inv_h = self.inv_h;
+                let c = -5.0 * self.norm * inv_h * inv_h;
+                for (o, r2) in out.chunks_exact_mut(8).zip(r2.chunks_exact(8)) {
+                    for l in 0..8 {
+                        let a = 1.0 - 0.5 * (r2[l].sqrt() * inv_h);
+                        o[l] = c * (a * a * a);
+                    }
+                }
+            }
+            KernelKind::CubicSpline => self.grad_factors(r2, out),
+        }
+    }
+
     /// `out[k] = w(r[k])` for every `k`, for `r < 2h`: the kernel values
     /// of a neighbour block, in a loop without branches on the data that
     /// the compiler vectorises (the same operations as [`Kernel::w`], so

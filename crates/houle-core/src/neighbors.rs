@@ -483,6 +483,144 @@ impl Grid {
         }
         acc
     }
+    /// [`Grid::fold_forward_lists`], with the candidates of the cell of `i`
+    /// kept in `cell` between calls: the same blocks, in the same order,
+    /// with the same values, but the positions of the five cells'
+    /// candidates are split into x and y once per cell rather than once per
+    /// point, so that a call sifts them with plain vector loads. Calls for
+    /// the points of one cell in a row (as the pair passes make them)
+    /// share one load; a cell whose candidates could fill more than one
+    /// block takes the uncached path.
+    ///
+    /// Panics unless [`Grid::forward_ready`].
+    #[inline]
+    pub fn fold_forward_cached<A>(
+        &self,
+        i: usize,
+        points: &[Vec2],
+        cell: &mut ForwardCell,
+        list: &mut NeighborList,
+        init: A,
+        mut f: impl FnMut(A, &mut NeighborList) -> A,
+    ) -> A {
+        assert!(self.forward_ready());
+        let xi = points[i];
+        let key = self.cell_coords(xi);
+        if cell.key != Some(key) || cell.points != points.len() {
+            self.load_forward_cell(key, points, cell);
+        }
+        // the cache holds j > i only for points of the cell it was loaded
+        // for (cell order: a point of a later cell would miss some)
+        if !cell.fits || i < cell.start || i >= cell.end {
+            return self.fold_forward_lists(i, points, list, init, f);
+        }
+        list.len = 0;
+        list.bound = points.len();
+        list.len = crate::simd::compact_cell(xi, i, cell, self.radius * self.radius, list);
+        if list.len > 0 { f(init, list) } else { init }
+    }
+
+    /// Fill `cell` with the forward candidates of the cell at `key`: the
+    /// points of that cell and the next one of its row, then of the three
+    /// cells above (the ranges of [`Grid::fold_forward_lists`], the own
+    /// one from the cell's first point).
+    fn load_forward_cell(&self, key: (usize, usize), points: &[Vec2], cell: &mut ForwardCell) {
+        let (cx, cy) = key;
+        let right = (cx + 1).min(self.nx - 1);
+        let c = cy * self.nx + cx;
+        let own = (self.cell_start[c] as usize, self.cell_start[cy * self.nx + right + 1] as usize);
+        let up = if cy + 1 < self.ny {
+            let base = (cy + 1) * self.nx;
+            (
+                self.cell_start[base + cx.saturating_sub(1)] as usize,
+                self.cell_start[base + right + 1] as usize,
+            )
+        } else {
+            (0, 0)
+        };
+        cell.key = Some(key);
+        cell.points = points.len();
+        cell.start = own.0;
+        cell.end = self.cell_start[c + 1] as usize;
+        let count = (own.1 - own.0) + (up.1 - up.0);
+        cell.fits = count <= LIST_CAP;
+        if !cell.fits {
+            return;
+        }
+        let mut n = 0;
+        for (s, e) in [own, up] {
+            for (j, p) in points[s..e].iter().enumerate() {
+                cell.x[n] = p.x;
+                cell.y[n] = p.y;
+                cell.j[n] = (s + j) as u32;
+                n += 1;
+            }
+        }
+        // a vector's worth of padding at infinity, never within reach
+        for k in n..n + LIST_PAD {
+            cell.x[k] = Real::INFINITY;
+            cell.y[k] = Real::INFINITY;
+            cell.j[k] = 0;
+        }
+        cell.len = n;
+    }
+}
+
+/// The forward candidates of one cell, kept by
+/// [`Grid::fold_forward_cached`] between its calls for the cell's points:
+/// positions split into x and y, and their indices.
+/// About 2.9 kB: keep one per thread ([`ForwardCell::with`]).
+#[derive(Clone, Debug)]
+pub struct ForwardCell {
+    /// The cell held (cell coordinates), `None` before the first load.
+    key: Option<(usize, usize)>,
+    /// Length of the points it was loaded from (a new point set reloads).
+    points: usize,
+    /// The cell's first point (the first candidate).
+    pub(crate) start: usize,
+    /// The cell's points end here.
+    end: usize,
+    /// Whether its candidates fit one block (else the uncached path).
+    fits: bool,
+    /// Candidates held (crate-private, like the arrays: the vectorised
+    /// sift relies on `len <= LIST_CAP` and on the [`LIST_PAD`] entries
+    /// after them lying at infinity).
+    pub(crate) len: usize,
+    pub(crate) x: [Real; LIST_CAP + LIST_PAD],
+    pub(crate) y: [Real; LIST_CAP + LIST_PAD],
+    pub(crate) j: [u32; LIST_CAP + LIST_PAD],
+}
+
+impl Default for ForwardCell {
+    fn default() -> Self {
+        ForwardCell {
+            key: None,
+            points: 0,
+            start: 0,
+            end: 0,
+            fits: false,
+            len: 0,
+            x: [0.0; LIST_CAP + LIST_PAD],
+            y: [0.0; LIST_CAP + LIST_PAD],
+            j: [0; LIST_CAP + LIST_PAD],
+        }
+    }
+}
+
+impl ForwardCell {
+    /// Run `f` with this thread's cell cache, emptied first (the grid may
+    /// have been rebuilt since its last use).
+    pub fn with<R>(f: impl FnOnce(&mut ForwardCell) -> R) -> R {
+        CELL.with(|c| {
+            let mut c = c.borrow_mut();
+            c.key = None;
+            f(&mut c)
+        })
+    }
+}
+
+thread_local! {
+    static CELL: std::cell::RefCell<Box<ForwardCell>> = std::cell::RefCell::new(Box::default());
 }
 
 /// Capacity of a [`NeighborList`]: neighbours handed over per block.
@@ -736,6 +874,46 @@ mod tests {
                 }
             }
             prop_assert_eq!(pairs, want);
+        }
+
+        /// `fold_forward_cached` hands over the blocks `fold_forward_lists`
+        /// does, entry for entry and bit for bit (indices, x_ij, r²), on
+        /// the AVX-512 and the portable paths, with coincident points and
+        /// cells too full for the cache (the fallback) among them.
+        #[test]
+        fn cached_forward_lists_equal_the_uncached(
+            pts in prop::collection::vec((-0.5f64..2.5, -0.5f64..1.5), 1..250),
+            dense in 0usize..160,
+            radius in 0.05f64..0.6,
+            vector in any::<bool>(),
+        ) {
+            let mut pts: Vec<Vec2> = pts.into_iter().map(|(a, b)| Vec2::new(a, b)).collect();
+            // a cluster (more than a block of candidates for small radii)
+            // and a point twice
+            pts.extend((0..dense).map(|k| Vec2::new(0.7 + 1e-4 * (k % 13) as Real, 0.6 + 1e-4 * (k / 13) as Real)));
+            pts.push(pts[0]);
+            let mut grid = Grid::new(Vec2::ZERO, Vec2::new(2.0, 1.0), radius, None);
+            grid.rebuild(&pts);
+            let sorted: Vec<Vec2> = grid.order().iter().map(|&k| pts[k as usize]).collect();
+            grid.mark_sorted();
+            let blocks = |nb: &NeighborList| -> Vec<(u32, u64, u64, u64)> {
+                (0..nb.len()).map(|k| (nb.j[k], nb.dx[k].to_bits(), nb.dy[k].to_bits(), nb.r2[k].to_bits())).collect()
+            };
+            crate::simd::set_enabled(vector);
+            let mut list = NeighborList::default();
+            let mut cell = ForwardCell::default();
+            for i in 0..sorted.len() {
+                let want = grid.fold_forward_lists(i, &sorted, &mut list, Vec::new(), |mut v, nb| {
+                    v.push(blocks(nb));
+                    v
+                });
+                let got = grid.fold_forward_cached(i, &sorted, &mut cell, &mut list, Vec::new(), |mut v, nb| {
+                    v.push(blocks(nb));
+                    v
+                });
+                prop_assert_eq!(got, want);
+            }
+            crate::simd::set_enabled(true);
         }
     }
 

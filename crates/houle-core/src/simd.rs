@@ -14,7 +14,7 @@
 //! why it is sound; the safe wrappers check every bound first.
 #![allow(unsafe_code)]
 
-use crate::neighbors::{LIST_CAP, NeighborList};
+use crate::neighbors::{ForwardCell, LIST_CAP, NeighborList};
 use crate::pairs::{BlockPairs, Grad32, SLICE};
 use crate::{Real, Vec2};
 
@@ -68,6 +68,56 @@ pub fn compact_scalar(
         list.j[n] = (s + j) as u32;
         list.dx[n] = x_ij.x;
         list.dy[n] = x_ij.y;
+        list.r2[n] = r2;
+        n += usize::from((r2 < r2max) & (r2 > 0.0));
+    }
+    n
+}
+
+/// Fill `list` (from empty) with the candidates `j > i` of `cell` with
+/// `0 < |xi − x_j|² < r2max`, in order, and return their count: the
+/// entries [`compact`] makes from the same candidates, the same values.
+#[inline]
+pub fn compact_cell(
+    xi: Vec2,
+    i: usize,
+    cell: &ForwardCell,
+    r2max: Real,
+    list: &mut NeighborList,
+) -> usize {
+    // the candidates j > i: those after i in its cell (the first ones
+    // held), then all the others; they fit the list
+    assert!(i >= cell.start && cell.len <= LIST_CAP);
+    let k0 = i + 1 - cell.start;
+    assert!(k0 <= cell.len);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx512() {
+            // SAFETY: AVX-512F is present (checked just above); the bounds
+            // were asserted.
+            return unsafe { x86::compact_cell_avx512(xi, k0, cell, r2max, list) };
+        }
+    }
+    compact_cell_scalar(xi, k0, cell, r2max, list)
+}
+
+/// The portable path of [`compact_cell`], from candidate `k0` on.
+#[inline]
+fn compact_cell_scalar(
+    xi: Vec2,
+    k0: usize,
+    cell: &ForwardCell,
+    r2max: Real,
+    list: &mut NeighborList,
+) -> usize {
+    let mut n = 0;
+    for k in k0..cell.len {
+        let (dx, dy) = (xi.x - cell.x[k], xi.y - cell.y[k]);
+        // as glam's length_squared, like `compact`
+        let r2 = dx * dx + dy * dy;
+        list.j[n] = cell.j[k];
+        list.dx[n] = dx;
+        list.dy[n] = dy;
         list.r2[n] = r2;
         n += usize::from((r2 < r2max) & (r2 > 0.0));
     }
@@ -1226,6 +1276,65 @@ mod x86 {
             _mm512_storeu_pd(ax.as_mut_ptr(), sx);
             _mm512_storeu_pd(ay.as_mut_ptr(), sy);
         }
+    }
+
+    /// [`compact_cell`](super::compact_cell) with AVX-512F from candidate
+    /// `k0` on: 8 candidates per iteration, from plain loads of the cell's
+    /// split positions (the padding after the last lies at infinity).
+    ///
+    /// # Safety
+    /// AVX-512F; `k0 <= cell.len <= LIST_CAP`.
+    #[target_feature(enable = "avx512f,popcnt")]
+    pub(super) unsafe fn compact_cell_avx512(
+        xi: Vec2,
+        k0: usize,
+        cell: &ForwardCell,
+        r2max: Real,
+        list: &mut NeighborList,
+    ) -> usize {
+        let xi_x = _mm512_set1_pd(xi.x);
+        let xi_y = _mm512_set1_pd(xi.y);
+        let r2max_v = _mm512_set1_pd(r2max);
+        let zero = _mm512_setzero_pd();
+        let mut n = 0;
+        let mut k = k0;
+        while k < cell.len {
+            // SAFETY: k < cell.len <= LIST_CAP, so k + 8 <= LIST_CAP +
+            // LIST_PAD (the arrays' length; the lanes past len are the
+            // padding, out of reach); the stores write 8 elements from
+            // n <= k − k0 (each iteration keeps at most the 8 it sifts),
+            // below LIST_CAP + LIST_PAD.
+            unsafe {
+                let dx = _mm512_sub_pd(xi_x, _mm512_loadu_pd(cell.x.as_ptr().add(k)));
+                let dy = _mm512_sub_pd(xi_y, _mm512_loadu_pd(cell.y.as_ptr().add(k)));
+                let j = _mm512_castsi256_si512(_mm256_loadu_si256(
+                    cell.j.as_ptr().add(k) as *const __m256i
+                ));
+                // dx·dx + dy·dy, as glam's length_squared (no FMA)
+                let r2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
+                let inside = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r2, r2max_v)
+                    & _mm512_cmp_pd_mask::<_CMP_GT_OQ>(r2, zero);
+                _mm512_storeu_pd(
+                    list.dx.as_mut_ptr().add(n),
+                    _mm512_maskz_compress_pd(inside, dx),
+                );
+                _mm512_storeu_pd(
+                    list.dy.as_mut_ptr().add(n),
+                    _mm512_maskz_compress_pd(inside, dy),
+                );
+                _mm512_storeu_pd(
+                    list.r2.as_mut_ptr().add(n),
+                    _mm512_maskz_compress_pd(inside, r2),
+                );
+                _mm256_storeu_si256(
+                    list.j.as_mut_ptr().add(n) as *mut __m256i,
+                    _mm512_castsi512_si256(_mm512_maskz_compress_epi32(inside as u16, j)),
+                );
+                n += inside.count_ones() as usize;
+            }
+            k += 8;
+        }
+        n
     }
 
     /// [`compact`] with AVX-512F, 8 candidates per iteration.

@@ -66,7 +66,7 @@
 use super::{BodyForce, Model, ModelKind};
 use crate::domain::Domain;
 use crate::kernel::{Kernel, KernelKind};
-use crate::neighbors::{Grid, NeighborList};
+use crate::neighbors::{ForwardCell, Grid, NeighborList};
 use crate::params::{ParamDecl, ParamSet};
 use crate::particles::Boundary;
 use crate::world::{Lap, State};
@@ -404,8 +404,8 @@ impl Wcsph {
                 ..walls
             };
             if pairs {
-                pairs_rows(grid, &mut drho, |r, nb, out| {
-                    continuity_row(&all, nb, r, out)
+                pairs_rows(grid, &mut drho, |r, nb, fc, out| {
+                    continuity_row(&all, nb, fc, r, out)
                 });
             } else {
                 par::fill(&mut drho, |i| {
@@ -469,7 +469,7 @@ impl Wcsph {
         {
             let all = PassCtx { v: &v, ..walls };
             if pairs {
-                pairs_rows(grid, &mut a, |r, nb, out| momentum_row(&all, nb, r, out));
+                pairs_rows(grid, &mut a, |r, nb, fc, out| momentum_row(&all, nb, fc, r, out));
             } else {
                 par::fill(&mut a, |i| {
                     NeighborList::with(|nb| momentum_at(&all, nb, i, all.v[i], Vec2::ZERO, false))
@@ -545,13 +545,13 @@ impl Wcsph {
 fn pairs_rows<T: Send>(
     grid: &Grid,
     out: &mut [T],
-    row: impl Fn(usize, &mut NeighborList, &mut [T]) + Sync,
+    row: impl Fn(usize, &mut NeighborList, &mut ForwardCell, &mut [T]) + Sync,
 ) {
     par::rows_two_phase(
         out,
         grid.rows(),
         |r| grid.row_start(r),
-        |r, o| NeighborList::with(|nb| row(r, nb, o)),
+        |r, o| NeighborList::with(|nb| ForwardCell::with(|fc| row(r, nb, fc, o))),
     );
 }
 
@@ -637,7 +637,7 @@ simd::multiversion! {
     /// first particle): see [`simd::continuity_pairs`]. An even row (the
     /// first phase of [`par::rows_two_phase`], which hands every element
     /// to exactly one such call) zeroes `out` first.
-    fn continuity_row(ctx: &PassCtx<'_>, nb: &mut NeighborList, row: usize, out: &mut [Real]) -> () {
+    fn continuity_row(ctx: &PassCtx<'_>, nb: &mut NeighborList, fc: &mut ForwardCell, row: usize, out: &mut [Real]) -> () {
         let (grid, c) = (ctx.grid, &ctx.c);
         let base = grid.row_start(row);
         if row.is_multiple_of(2) {
@@ -647,9 +647,10 @@ simd::multiversion! {
         for i in base..grid.row_start(row + 1) {
             let (fl, ci) = ctx.continuity_i(i);
             let pi = simd::PairI { mi: ctx.m[i], inv_i: ctx.inv_rho[i] };
-            let own = grid.fold_forward_lists(i, ctx.x, nb, 0.0, |d, nb| {
-                let n = nb.len;
-                c.k.grad_factors(&nb.r2[..n], &mut nb.f[..n]);
+            let own = grid.fold_forward_cached(i, ctx.x, fc, nb, 0.0, |d, nb| {
+                // whole vectors (the lists have room past the last entry)
+                let n8 = nb.len.div_ceil(8) * 8;
+                c.k.grad_factors_lanes(&nb.r2[..n8], &mut nb.f[..n8]);
                 d + simd::lane_sum(simd::continuity_pairs(nb, fl, &ci, &pi, out, base))
             });
             out[i - base] += own;
@@ -661,7 +662,7 @@ simd::multiversion! {
     /// The fluid–fluid accelerations of the pairs of cell row `row` with
     /// their forward neighbours, each pair once, added into `out` as in
     /// [`continuity_row`]: see [`simd::momentum_pairs`].
-    fn momentum_row(ctx: &PassCtx<'_>, nb: &mut NeighborList, row: usize, out: &mut [Vec2]) -> () {
+    fn momentum_row(ctx: &PassCtx<'_>, nb: &mut NeighborList, fc: &mut ForwardCell, row: usize, out: &mut [Vec2]) -> () {
         let (grid, c) = (ctx.grid, &ctx.c);
         let base = grid.row_start(row);
         if row.is_multiple_of(2) {
@@ -671,9 +672,9 @@ simd::multiversion! {
         for i in base..grid.row_start(row + 1) {
             let (fl, mi) = ctx.momentum_i(i);
             let pi = simd::PairI { mi: ctx.m[i], inv_i: ctx.inv_rho[i] };
-            let own = grid.fold_forward_lists(i, ctx.x, nb, Vec2::ZERO, |a, nb| {
-                let n = nb.len;
-                c.k.grad_factors(&nb.r2[..n], &mut nb.f[..n]);
+            let own = grid.fold_forward_cached(i, ctx.x, fc, nb, Vec2::ZERO, |a, nb| {
+                let n8 = nb.len.div_ceil(8) * 8;
+                c.k.grad_factors_lanes(&nb.r2[..n8], &mut nb.f[..n8]);
                 let (ax, ay) = simd::momentum_pairs(nb, fl, &mi, &pi, out, base);
                 a + Vec2::new(simd::lane_sum(ax), simd::lane_sum(ay))
             });
