@@ -175,8 +175,10 @@ impl Kernel {
     /// [`Kernel::grad_factors`] over whole groups of 8 (`r2` and `out` as
     /// long, a multiple of 8): the same values, without a remainder loop,
     /// for blocks padded past their last neighbour (whatever the padding
-    /// holds, its factors are computed and ignored).
-    #[inline]
+    /// holds, its factors are computed and ignored). Always inlined, so
+    /// that it is compiled for the caller's CPU features (8 lanes in an
+    /// AVX-512 pass).
+    #[inline(always)]
     pub fn grad_factors_lanes(&self, r2: &[Real], out: &mut [Real]) {
         assert!(r2.len() == out.len() && r2.len().is_multiple_of(8));
         match self.kind {

@@ -489,8 +489,11 @@ impl Grid {
     /// candidates are split into x and y once per cell rather than once per
     /// point, so that a call sifts them with plain vector loads. Calls for
     /// the points of one cell in a row (as the pair passes make them)
-    /// share one load; a cell whose candidates could fill more than one
-    /// block takes the uncached path.
+    /// share one load, and each call sifts the next point's candidates
+    /// before it hands over its own (into the cache's second list), so
+    /// that a list is read well after its stores. A cell whose candidates
+    /// could fill more than one block takes the uncached path (with
+    /// `list`).
     ///
     /// Panics unless [`Grid::forward_ready`].
     #[inline]
@@ -511,13 +514,30 @@ impl Grid {
         }
         // the cache holds j > i only for points of the cell it was loaded
         // for (cell order: a point of a later cell would miss some)
-        if !cell.fits || i < cell.start || i >= cell.end {
+        if !cell.fits || i < cell.cand.start || i >= cell.end {
             return self.fold_forward_lists(i, points, list, init, f);
         }
-        list.len = 0;
-        list.bound = points.len();
-        list.len = crate::simd::compact_cell(xi, i, cell, self.radius * self.radius, list);
-        if list.len > 0 { f(init, list) } else { init }
+        let r2max = self.radius * self.radius;
+        let sift = |cell: &mut ForwardCell, i: usize, slot: usize| {
+            let l = &mut cell.lists[slot];
+            l.bound = points.len();
+            l.len = crate::simd::compact_cell(points[i], i, &cell.cand, r2max, l);
+        };
+        let slot = match cell.ready {
+            Some(k) if k == i => cell.slot,
+            _ => {
+                sift(cell, i, 0);
+                0
+            }
+        };
+        // the next point of the cell, sifted ahead
+        cell.ready = None;
+        if i + 1 < cell.end {
+            sift(cell, i + 1, 1 - slot);
+            (cell.ready, cell.slot) = (Some(i + 1), 1 - slot);
+        }
+        let l = &mut cell.lists[slot];
+        if l.len > 0 { f(init, l) } else { init }
     }
 
     /// Fill `cell` with the forward candidates of the cell at `key`: the
@@ -528,7 +548,10 @@ impl Grid {
         let (cx, cy) = key;
         let right = (cx + 1).min(self.nx - 1);
         let c = cy * self.nx + cx;
-        let own = (self.cell_start[c] as usize, self.cell_start[cy * self.nx + right + 1] as usize);
+        let own = (
+            self.cell_start[c] as usize,
+            self.cell_start[cy * self.nx + right + 1] as usize,
+        );
         let up = if cy + 1 < self.ny {
             let base = (cy + 1) * self.nx;
             (
@@ -540,48 +563,61 @@ impl Grid {
         };
         cell.key = Some(key);
         cell.points = points.len();
-        cell.start = own.0;
+        cell.ready = None;
         cell.end = self.cell_start[c + 1] as usize;
         let count = (own.1 - own.0) + (up.1 - up.0);
         cell.fits = count <= LIST_CAP;
         if !cell.fits {
             return;
         }
+        let cand = &mut cell.cand;
+        cand.start = own.0;
         let mut n = 0;
         for (s, e) in [own, up] {
             for (j, p) in points[s..e].iter().enumerate() {
-                cell.x[n] = p.x;
-                cell.y[n] = p.y;
-                cell.j[n] = (s + j) as u32;
+                cand.x[n] = p.x;
+                cand.y[n] = p.y;
+                cand.j[n] = (s + j) as u32;
                 n += 1;
             }
         }
         // a vector's worth of padding at infinity, never within reach
         for k in n..n + LIST_PAD {
-            cell.x[k] = Real::INFINITY;
-            cell.y[k] = Real::INFINITY;
-            cell.j[k] = 0;
+            cand.x[k] = Real::INFINITY;
+            cand.y[k] = Real::INFINITY;
+            cand.j[k] = 0;
         }
-        cell.len = n;
+        cand.len = n;
     }
 }
 
 /// The forward candidates of one cell, kept by
-/// [`Grid::fold_forward_cached`] between its calls for the cell's points:
-/// positions split into x and y, and their indices.
-/// About 2.9 kB: keep one per thread ([`ForwardCell::with`]).
-#[derive(Clone, Debug)]
+/// [`Grid::fold_forward_cached`] between its calls for the cell's points,
+/// and the two lists it sifts them into. About 14 kB: keep one per thread
+/// ([`ForwardCell::with`]).
+#[derive(Clone, Debug, Default)]
 pub struct ForwardCell {
     /// The cell held (cell coordinates), `None` before the first load.
     key: Option<(usize, usize)>,
     /// Length of the points it was loaded from (a new point set reloads).
     points: usize,
-    /// The cell's first point (the first candidate).
-    pub(crate) start: usize,
-    /// The cell's points end here.
+    /// The cell's points end here (they start at `cand.start`).
     end: usize,
     /// Whether its candidates fit one block (else the uncached path).
     fits: bool,
+    cand: Box<Candidates>,
+    /// The point whose list is sifted ahead, in `lists[slot]`.
+    ready: Option<usize>,
+    slot: usize,
+    lists: Box<[NeighborList; 2]>,
+}
+
+/// The candidates of a [`ForwardCell`]: positions split into x and y, and
+/// their indices.
+#[derive(Clone, Debug)]
+pub struct Candidates {
+    /// The cell's first point (the first candidate).
+    pub(crate) start: usize,
     /// Candidates held (crate-private, like the arrays: the vectorised
     /// sift relies on `len <= LIST_CAP` and on the [`LIST_PAD`] entries
     /// after them lying at infinity).
@@ -591,14 +627,10 @@ pub struct ForwardCell {
     pub(crate) j: [u32; LIST_CAP + LIST_PAD],
 }
 
-impl Default for ForwardCell {
+impl Default for Candidates {
     fn default() -> Self {
-        ForwardCell {
-            key: None,
-            points: 0,
+        Candidates {
             start: 0,
-            end: 0,
-            fits: false,
             len: 0,
             x: [0.0; LIST_CAP + LIST_PAD],
             y: [0.0; LIST_CAP + LIST_PAD],
@@ -614,6 +646,7 @@ impl ForwardCell {
         CELL.with(|c| {
             let mut c = c.borrow_mut();
             c.key = None;
+            c.ready = None;
             f(&mut c)
         })
     }

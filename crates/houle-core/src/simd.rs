@@ -14,7 +14,7 @@
 //! why it is sound; the safe wrappers check every bound first.
 #![allow(unsafe_code)]
 
-use crate::neighbors::{ForwardCell, LIST_CAP, NeighborList};
+use crate::neighbors::{Candidates, LIST_CAP, NeighborList};
 use crate::pairs::{BlockPairs, Grad32, SLICE};
 use crate::{Real, Vec2};
 
@@ -81,7 +81,7 @@ pub fn compact_scalar(
 pub fn compact_cell(
     xi: Vec2,
     i: usize,
-    cell: &ForwardCell,
+    cell: &Candidates,
     r2max: Real,
     list: &mut NeighborList,
 ) -> usize {
@@ -106,7 +106,7 @@ pub fn compact_cell(
 fn compact_cell_scalar(
     xi: Vec2,
     k0: usize,
-    cell: &ForwardCell,
+    cell: &Candidates,
     r2max: Real,
     list: &mut NeighborList,
 ) -> usize {
@@ -237,7 +237,7 @@ pub fn continuity_lanes(nb: &NeighborList, fl: FluidView<'_>, c: &ContinuityI) -
 
 /// [`continuity_lanes`] or [`continuity_pairs`]: the lane sums, and with
 /// a `mirror` the mirrored terms added to its particles.
-#[inline]
+#[inline(always)]
 fn continuity_sum(
     nb: &NeighborList,
     fl: FluidView<'_>,
@@ -358,7 +358,7 @@ pub fn momentum_lanes(
 
 /// [`momentum_lanes`] or [`momentum_pairs`]: the lane sums, and with a
 /// `mirror` the mirrored terms subtracted from its particles.
-#[inline]
+#[inline(always)]
 fn momentum_sum(
     nb: &NeighborList,
     fl: FluidView<'_>,
@@ -465,14 +465,16 @@ impl<T> Mirror<'_, T> {
     #[inline(always)]
     fn check(&self, nb: &NeighborList) -> usize {
         let (base, len) = (self.base, self.out.len());
-        for &j in nb.js() {
-            let j = j as usize;
-            assert!(
-                j >= base && j < base + len,
-                "neighbour {j} outside {base}..{}",
-                base + len
-            );
-        }
+        // the extreme indices, in a loop without branches
+        let (lo, hi) = nb
+            .js()
+            .iter()
+            .fold((u32::MAX, 0u32), |(lo, hi), &j| (lo.min(j), hi.max(j)));
+        assert!(
+            nb.is_empty() || (lo as usize >= base && (hi as usize) < base + len),
+            "neighbours {lo}..={hi} outside {base}..{}",
+            base + len
+        );
         len
     }
 }
@@ -1288,7 +1290,7 @@ mod x86 {
     pub(super) unsafe fn compact_cell_avx512(
         xi: Vec2,
         k0: usize,
-        cell: &ForwardCell,
+        cell: &Candidates,
         r2max: Real,
         list: &mut NeighborList,
     ) -> usize {

@@ -469,7 +469,9 @@ impl Wcsph {
         {
             let all = PassCtx { v: &v, ..walls };
             if pairs {
-                pairs_rows(grid, &mut a, |r, nb, fc, out| momentum_row(&all, nb, fc, r, out));
+                pairs_rows(grid, &mut a, |r, nb, fc, out| {
+                    momentum_row(&all, nb, fc, r, out)
+                });
             } else {
                 par::fill(&mut a, |i| {
                     NeighborList::with(|nb| momentum_at(&all, nb, i, all.v[i], Vec2::ZERO, false))
