@@ -508,13 +508,20 @@ impl Grid {
     ) -> A {
         assert!(self.forward_ready());
         let xi = points[i];
-        let key = self.cell_coords(xi);
-        if cell.key != Some(key) || cell.points != points.len() {
-            self.load_forward_cell(key, points, cell);
+        // A point sorted into the held cell is in it (the grid was sorted
+        // by these positions' cells): no need to find its cell again.
+        let held = cell.key.is_some() && cell.points == points.len() && (cell.start..cell.end).contains(&i);
+        if held {
+            debug_assert_eq!(cell.key, Some(self.cell_coords(xi)));
+        } else {
+            let key = self.cell_coords(xi);
+            if cell.key != Some(key) || cell.points != points.len() {
+                self.load_forward_cell(key, points, cell);
+            }
         }
         // the cache holds j > i only for points of the cell it was loaded
         // for (cell order: a point of a later cell would miss some)
-        if !cell.fits || i < cell.cand.start || i >= cell.end {
+        if !cell.fits || !(cell.start..cell.end).contains(&i) {
             return self.fold_forward_lists(i, points, list, init, f);
         }
         let r2max = self.radius * self.radius;
@@ -564,6 +571,7 @@ impl Grid {
         cell.key = Some(key);
         cell.points = points.len();
         cell.ready = None;
+        cell.start = own.0;
         cell.end = self.cell_start[c + 1] as usize;
         let count = (own.1 - own.0) + (up.1 - up.0);
         cell.fits = count <= LIST_CAP;
@@ -601,7 +609,8 @@ pub struct ForwardCell {
     key: Option<(usize, usize)>,
     /// Length of the points it was loaded from (a new point set reloads).
     points: usize,
-    /// The cell's points end here (they start at `cand.start`).
+    /// The cell's points: `start..end` (the first candidates).
+    start: usize,
     end: usize,
     /// Whether its candidates fit one block (else the uncached path).
     fits: bool,
