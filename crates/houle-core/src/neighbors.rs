@@ -331,6 +331,21 @@ impl Grid {
         }
     }
 
+    /// Whether a search from `p` ([`Grid::fold_neighbor_lists`]) may find
+    /// a point: false only where [`Grid::mark_near`] found none in the
+    /// cells it would visit (so a caller can skip the search and its
+    /// setup).
+    #[inline]
+    pub fn may_find(&self, p: Vec2) -> bool {
+        let (cx, cy) = self.cell_coords(p);
+        self.near_cell(cx, cy)
+    }
+
+    #[inline]
+    fn near_cell(&self, cx: usize, cy: usize) -> bool {
+        self.near.is_empty() || self.near[cy * self.nx + cx]
+    }
+
     /// Fold `f(acc, list)` over the neighbours `j` of `xi` with
     /// `0 < r² < radius²` (the point itself and coincident points left
     /// out), handed over in blocks of at most [`LIST_CAP`] in the order of
@@ -354,7 +369,7 @@ impl Grid {
         let r2max = self.radius * self.radius;
         let (cx, cy) = self.cell_coords(xi);
         list.len = 0;
-        if !self.near.is_empty() && !self.near[cy * self.nx + cx] {
+        if !self.near_cell(cx, cy) {
             // no point in the cells a search from here visits
             return init;
         }
@@ -510,7 +525,9 @@ impl Grid {
         let xi = points[i];
         // A point sorted into the held cell is in it (the grid was sorted
         // by these positions' cells): no need to find its cell again.
-        let held = cell.key.is_some() && cell.points == points.len() && (cell.start..cell.end).contains(&i);
+        let held = cell.key.is_some()
+            && cell.points == points.len()
+            && (cell.start..cell.end).contains(&i);
         if held {
             debug_assert_eq!(cell.key, Some(self.cell_coords(xi)));
         } else {

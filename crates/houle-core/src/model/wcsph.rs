@@ -414,7 +414,8 @@ impl Wcsph {
             }
         }
         par::for_each4(&mut drho, &mut rho, &mut p, inv_rho, |i, d, r, p, inv| {
-            if pairs {
+            // (a particle with no wall within reach keeps its fluid part)
+            if pairs && bgrid.may_find(walls.x[i]) {
                 *d = NeighborList::with(|nb| continuity_at(&walls, nb, i, *d, true));
             }
             *r = (*r + dt * *d).max(rho_min);
@@ -480,15 +481,23 @@ impl Wcsph {
         }
         let maxima = par::for_each2_max(&mut a, &mut v, |i, a, v| {
             if pairs {
-                *a = NeighborList::with(|nb| momentum_at(&walls, nb, i, *v, *a, true));
+                // (a particle with no wall within reach: body force and
+                // contact plus its fluid part, as momentum_at adds them)
+                *a = if bgrid.may_find(walls.x[i]) {
+                    NeighborList::with(|nb| momentum_at(&walls, nb, i, *v, *a, true))
+                } else {
+                    walls.body_at(walls.x[i]) + *a
+                };
             }
             if let Some(k) = kick {
                 *v += *a * k;
             }
-            (v.length(), a.length())
+            // squared: the root of the largest is the largest root (the
+            // square root is rounded correctly, so it keeps the order)
+            (v.length_squared(), a.length_squared())
         });
         (fluid.a, fluid.v) = (a, v);
-        maxima
+        (maxima.0.sqrt(), maxima.1.sqrt())
     }
 
     /// At the current positions: continuity (and, with `dt`, the density
@@ -604,6 +613,12 @@ impl PassCtx<'_> {
             },
         };
         (fl, ci)
+    }
+
+    /// The body force and the walls' contact repulsion at `xi` (m/s²).
+    #[inline(always)]
+    fn body_at(&self, xi: Vec2) -> Vec2 {
+        self.body + self.domain.contact(xi, self.c.contact_range) * self.c.contact_accel
     }
 
     /// The fluid view and the momentum loop's data of particle `i`.
@@ -725,7 +740,7 @@ simd::multiversion! {
     fn momentum_at(ctx: &PassCtx<'_>, nb: &mut NeighborList, i: usize, vi: Vec2, fluid: Vec2, pairs: bool) -> Vec2 {
         let PassCtx { c, x: fx, rho: frho, p: fp, b, .. } = ctx;
         let (xi, rhoi, pi) = (fx[i], frho[i], fp[i]);
-        let a = ctx.body + ctx.domain.contact(xi, c.contact_range) * c.contact_accel;
+        let a = ctx.body_at(xi);
         // a_i = g − Σ_j m_j ((p_i + p_j)/(ρ_i ρ_j) + Π_ij) ∇W_ij
         //         + Σ_j m_j ν(ρ_i + ρ_j)/(ρ_i ρ_j) (x_ij·∇W_ij)/(r² + η²) v_ij
         // (with `pairs`, the fluid part is `fluid`, from `momentum_row`)
