@@ -599,12 +599,7 @@ impl Grid {
         cand.start = own.0;
         let mut n = 0;
         for (s, e) in [own, up] {
-            for (j, p) in points[s..e].iter().enumerate() {
-                cand.x[n] = p.x;
-                cand.y[n] = p.y;
-                cand.j[n] = (s + j) as u32;
-                n += 1;
-            }
+            n = crate::simd::split_points(points, s, e, cand, n);
         }
         // a vector's worth of padding at infinity, never within reach
         for k in n..n + LIST_PAD {

@@ -124,6 +124,30 @@ fn compact_cell_scalar(
     n
 }
 
+/// Append points `s..e` to `cand` from entry `n` on (x and y apart, and
+/// their indices), and return the new count.
+///
+/// Panics if they do not fit (`n + (e − s) > LIST_CAP`) or `e >
+/// points.len()`.
+#[inline]
+pub fn split_points(points: &[Vec2], s: usize, e: usize, cand: &mut Candidates, n: usize) -> usize {
+    assert!(s <= e && e <= points.len() && n + (e - s) <= LIST_CAP);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx512() && e < GATHER_LIMIT {
+            // SAFETY: AVX-512F is present (checked just above); the bounds
+            // were asserted.
+            return unsafe { x86::split_points_avx512(points, s, e, cand, n) };
+        }
+    }
+    for (k, p) in points[s..e].iter().enumerate() {
+        cand.x[n + k] = p.x;
+        cand.y[n + k] = p.y;
+        cand.j[n + k] = (s + k) as u32;
+    }
+    n + (e - s)
+}
+
 static ENABLED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
 
 /// Allow (the default) or forbid the vectorised paths, for tests and
@@ -1278,6 +1302,49 @@ mod x86 {
             _mm512_storeu_pd(ax.as_mut_ptr(), sx);
             _mm512_storeu_pd(ay.as_mut_ptr(), sy);
         }
+    }
+
+    /// [`split_points`](super::split_points) with AVX-512F: 8 points per
+    /// iteration (the last with masks).
+    ///
+    /// # Safety
+    /// AVX-512F; `s <= e <= points.len()`, `e < 2³¹`, `n + (e − s) <=
+    /// LIST_CAP`.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn split_points_avx512(
+        points: &[Vec2],
+        s: usize,
+        e: usize,
+        cand: &mut Candidates,
+        n: usize,
+    ) -> usize {
+        let base = points.as_ptr() as *const f64;
+        let idx_x = _mm512_set_epi64(14, 12, 10, 8, 6, 4, 2, 0);
+        let idx_y = _mm512_set_epi64(15, 13, 11, 9, 7, 5, 3, 1);
+        let iota = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+        let mut k = s;
+        let mut o = n;
+        while k < e {
+            let cnt = (e - k).min(8);
+            let lanes = ((1u32 << (2 * cnt)) - 1) as u16;
+            let keep = ((1u32 << cnt) - 1) as u8;
+            // SAFETY: the masked loads read points k..k + cnt (below e <=
+            // points.len()), the masked stores write entries o..o + cnt
+            // (below n + (e − s) <= LIST_CAP).
+            unsafe {
+                let lo = _mm512_maskz_loadu_pd(lanes as u8, base.add(2 * k));
+                let hi = _mm512_maskz_loadu_pd((lanes >> 8) as u8, base.add(2 * k + 8));
+                let x = _mm512_permutex2var_pd(lo, idx_x, hi);
+                let y = _mm512_permutex2var_pd(lo, idx_y, hi);
+                _mm512_mask_storeu_pd(cand.x.as_mut_ptr().add(o), keep, x);
+                _mm512_mask_storeu_pd(cand.y.as_mut_ptr().add(o), keep, y);
+                let j = _mm512_add_epi32(_mm512_set1_epi32(k as i32), iota);
+                _mm512_mask_storeu_epi32(cand.j.as_mut_ptr().add(o) as *mut i32, keep as u16, j);
+            }
+            k += cnt;
+            o += cnt;
+        }
+        o
     }
 
     /// [`compact_cell`](super::compact_cell) with AVX-512F from candidate
