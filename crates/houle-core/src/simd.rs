@@ -255,7 +255,7 @@ pub struct ContinuityI {
 /// δ-SPH term of Molteni & Colagrossi 2009 with the correction of Fourtakas
 /// et al. 2019, or the renormalised one of Antuono et al. 2010).
 #[inline]
-pub fn continuity_lanes(nb: &NeighborList, fl: FluidView<'_>, c: &ContinuityI) -> [Real; LANES] {
+pub fn continuity_lanes(nb: &NeighborList, fl: &FluidView<'_>, c: &ContinuityI) -> [Real; LANES] {
     continuity_sum(nb, fl, c, None)
 }
 
@@ -264,7 +264,7 @@ pub fn continuity_lanes(nb: &NeighborList, fl: FluidView<'_>, c: &ContinuityI) -
 #[inline(always)]
 fn continuity_sum(
     nb: &NeighborList,
-    fl: FluidView<'_>,
+    fl: &FluidView<'_>,
     c: &ContinuityI,
     mirror: Option<Mirror<'_, Real>>,
 ) -> [Real; LANES] {
@@ -285,7 +285,7 @@ fn continuity_sum(
 #[inline(always)]
 pub fn continuity_lanes_portable(
     nb: &NeighborList,
-    fl: FluidView<'_>,
+    fl: &FluidView<'_>,
     c: &ContinuityI,
 ) -> [Real; LANES] {
     continuity_portable(nb, fl, c, None)
@@ -296,7 +296,7 @@ pub fn continuity_lanes_portable(
 #[inline(always)]
 fn continuity_portable(
     nb: &NeighborList,
-    fl: FluidView<'_>,
+    fl: &FluidView<'_>,
     c: &ContinuityI,
     mut mirror: Option<Mirror<'_, Real>>,
 ) -> [Real; LANES] {
@@ -321,7 +321,7 @@ fn continuity_portable(
 #[inline(always)]
 fn continuity_term(
     nb: &NeighborList,
-    fl: FluidView<'_>,
+    fl: &FluidView<'_>,
     c: &ContinuityI,
     k: usize,
 ) -> (usize, Real, Real, Real, Real) {
@@ -374,7 +374,7 @@ pub struct MomentumI {
 #[inline]
 pub fn momentum_lanes(
     nb: &NeighborList,
-    fl: FluidView<'_>,
+    fl: &FluidView<'_>,
     c: &MomentumI,
 ) -> ([Real; LANES], [Real; LANES]) {
     momentum_sum(nb, fl, c, None)
@@ -385,7 +385,7 @@ pub fn momentum_lanes(
 #[inline(always)]
 fn momentum_sum(
     nb: &NeighborList,
-    fl: FluidView<'_>,
+    fl: &FluidView<'_>,
     c: &MomentumI,
     mirror: Option<Mirror<'_, Vec2>>,
 ) -> ([Real; LANES], [Real; LANES]) {
@@ -406,7 +406,7 @@ fn momentum_sum(
 #[inline(always)]
 pub fn momentum_lanes_portable(
     nb: &NeighborList,
-    fl: FluidView<'_>,
+    fl: &FluidView<'_>,
     c: &MomentumI,
 ) -> ([Real; LANES], [Real; LANES]) {
     momentum_portable(nb, fl, c, None)
@@ -416,7 +416,7 @@ pub fn momentum_lanes_portable(
 #[inline(always)]
 fn momentum_portable(
     nb: &NeighborList,
-    fl: FluidView<'_>,
+    fl: &FluidView<'_>,
     c: &MomentumI,
     mut mirror: Option<Mirror<'_, Vec2>>,
 ) -> ([Real; LANES], [Real; LANES]) {
@@ -445,7 +445,7 @@ fn momentum_portable(
 #[inline(always)]
 fn momentum_term(
     nb: &NeighborList,
-    fl: FluidView<'_>,
+    fl: &FluidView<'_>,
     c: &MomentumI,
     k: usize,
 ) -> (usize, Real, Real, Real) {
@@ -514,7 +514,7 @@ impl<T> Mirror<'_, T> {
 #[inline]
 pub fn momentum_pairs(
     nb: &NeighborList,
-    fl: FluidView<'_>,
+    fl: &FluidView<'_>,
     c: &MomentumI,
     pi: &PairI,
     out: &mut [Vec2],
@@ -531,7 +531,7 @@ pub fn momentum_pairs(
 #[inline]
 pub fn continuity_pairs(
     nb: &NeighborList,
-    fl: FluidView<'_>,
+    fl: &FluidView<'_>,
     c: &ContinuityI,
     pi: &PairI,
     out: &mut [Real],
@@ -850,7 +850,7 @@ mod x86 {
     #[inline]
     unsafe fn continuity_terms(
         nb: &NeighborList,
-        fl: FluidView<'_>,
+        fl: &FluidView<'_>,
         c: &ContinuityI,
         cv: &ContinuityV,
         k0: usize,
@@ -900,7 +900,7 @@ mod x86 {
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn continuity_avx512(
         nb: &NeighborList,
-        fl: FluidView<'_>,
+        fl: &FluidView<'_>,
         c: &ContinuityI,
         mirror: Option<Mirror<'_, Real>>,
     ) -> [Real; LANES] {
@@ -973,7 +973,7 @@ mod x86 {
     #[inline]
     unsafe fn momentum_terms(
         nb: &NeighborList,
-        fl: FluidView<'_>,
+        fl: &FluidView<'_>,
         cv: &MomentumV,
         k0: usize,
     ) -> (__m256i, __mmask8, [__m512d; 3]) {
@@ -1031,7 +1031,7 @@ mod x86 {
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn momentum_avx512(
         nb: &NeighborList,
-        fl: FluidView<'_>,
+        fl: &FluidView<'_>,
         c: &MomentumI,
         mirror: Option<Mirror<'_, Vec2>>,
     ) -> ([Real; LANES], [Real; LANES]) {
@@ -1675,8 +1675,8 @@ mod tests {
                 renormalised,
                 grad_i: Vec2::new(1.0, 2.0),
             };
-            let x = continuity_lanes(&nb, fl, &ci);
-            let y = continuity_lanes_portable(&nb, fl, &ci);
+            let x = continuity_lanes(&nb, &fl, &ci);
+            let y = continuity_lanes_portable(&nb, &fl, &ci);
             prop_assert_eq!(x.map(Real::to_bits), y.map(Real::to_bits));
             let mi = MomentumI {
                 vi: Vec2::new(0.3, -0.2),
@@ -1688,8 +1688,8 @@ mod tests {
                 nu,
                 eta2_nu: 1e-8,
             };
-            let (ax, ay) = momentum_lanes(&nb, fl, &mi);
-            let (bx, by) = momentum_lanes_portable(&nb, fl, &mi);
+            let (ax, ay) = momentum_lanes(&nb, &fl, &mi);
+            let (bx, by) = momentum_lanes_portable(&nb, &fl, &mi);
             prop_assert_eq!(ax.map(Real::to_bits), bx.map(Real::to_bits));
             prop_assert_eq!(ay.map(Real::to_bits), by.map(Real::to_bits));
         }
