@@ -169,7 +169,7 @@ pub struct StepError {
 const CHECK_BLOCK: usize = 64;
 
 /// Particles per task of [`State::apply_domain`].
-const DOMAIN_CHUNK: usize = 2048;
+const DOMAIN_CHUNK: usize = 512;
 
 crate::simd::multiversion! {
     /// The first block of [`CHECK_BLOCK`] particles from block `from` on
