@@ -26,8 +26,10 @@ pub const MAX_CELLS: usize = 1 << 22;
 #[derive(Clone, Debug)]
 pub struct Grid {
     origin: Vec2,
-    cell_x: Real,
-    cell_y: Real,
+    /// 1/(cell width), 1/(cell height) (1/m): a point's cell is found
+    /// with a product (a division costs several times more, and a cell
+    /// holds its neighbours either way).
+    inv_cell: Vec2,
     nx: usize,
     ny: usize,
     radius: Real,
@@ -74,8 +76,7 @@ impl Grid {
         let ny = ((ext.y / side).ceil() as usize).max(1);
         Grid {
             origin: min,
-            cell_x,
-            cell_y: side,
+            inv_cell: Vec2::new(1.0 / cell_x, 1.0 / side),
             nx,
             ny,
             radius,
@@ -106,8 +107,8 @@ impl Grid {
 
     #[inline]
     fn cell_coords(&self, p: Vec2) -> (usize, usize) {
-        let fx = (p.x - self.origin.x) / self.cell_x;
-        let fy = (p.y - self.origin.y) / self.cell_y;
+        let fx = (p.x - self.origin.x) * self.inv_cell.x;
+        let fy = (p.y - self.origin.y) * self.inv_cell.y;
         // Clamped to the grid, floor(f) is the truncation of f where f ≥ 0
         // and 0 elsewhere: no call to `floor` (not inlined without
         // SSE4.1). `as` saturates and maps NaN to 0, so this never panics.
