@@ -154,8 +154,12 @@ impl Grid {
             || first.iter().for_each(|&c| count_a[c as usize] += 1),
             || second.iter().for_each(|&c| count_b[c as usize] += 1),
         );
+        // the prefix sum in a register (not through the array just
+        // stored: a chain of store-to-load round trips)
+        let mut start = 0;
         for c in 0..ncell {
-            self.cell_start[c + 1] += self.cell_start[c] + self.cursor[c];
+            start += self.cell_start[c + 1] + self.cursor[c];
+            self.cell_start[c + 1] = start;
         }
         self.cursor.copy_from_slice(&self.cell_start[..ncell]);
         // the scatter: the cells below `mid` (about half of the points)
