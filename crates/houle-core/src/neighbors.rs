@@ -346,6 +346,39 @@ impl Grid {
         self.near_cell(cx, cy)
     }
 
+    /// [`Grid::may_find`] of `other` (a copy of this grid's cells, as the
+    /// walls' grid is of the fluid's) for every point this grid sorted,
+    /// from the cells' point ranges: `out[i]` for point `i` (the answers
+    /// of the per-point calls, without finding each point's cell again).
+    ///
+    /// Panics unless the points are sorted ([`Grid::mark_sorted`]) and the
+    /// grids have the same cells.
+    pub fn may_find_sorted(&self, other: &Grid, out: &mut Vec<bool>) {
+        assert!(self.sorted, "points not sorted by this grid");
+        assert!(
+            (self.nx, self.ny, self.origin, self.inv_cell, self.period_x)
+                == (
+                    other.nx,
+                    other.ny,
+                    other.origin,
+                    other.inv_cell,
+                    other.period_x
+                ),
+            "grids of different cells"
+        );
+        let n = self.cell_start[self.nx * self.ny] as usize;
+        out.clear();
+        out.resize(n, true);
+        if other.near.is_empty() {
+            return;
+        }
+        for (c, w) in self.cell_start.windows(2).enumerate() {
+            if !other.near[c] {
+                out[w[0] as usize..w[1] as usize].fill(false);
+            }
+        }
+    }
+
     #[inline]
     fn near_cell(&self, cx: usize, cy: usize) -> bool {
         self.near.is_empty() || self.near[cy * self.nx + cx]

@@ -187,6 +187,9 @@ pub struct Wcsph {
     /// (scratch, `diffusion = "antuono2010"` only).
     grad_rho: Vec<Vec2>,
     dt_next: Real,
+    /// Per fluid particle, whether a wall may lie within reach
+    /// ([`Grid::may_find_sorted`]; scratch of the pair-once passes).
+    near_walls: Vec<bool>,
     /// Evaluate each fluid pair once (Newton's third law) where the grid
     /// allows ([`Grid::forward_ready`]); off only in the tests that compare
     /// it with the per-particle sums.
@@ -201,6 +204,7 @@ impl Wcsph {
             walls: Vec::new(),
             inv_rho: Vec::new(),
             grad_rho: Vec::new(),
+            near_walls: Vec::new(),
             dt_next: 0.0,
             pairs_once: true,
         }
@@ -415,7 +419,7 @@ impl Wcsph {
         }
         par::for_each4(&mut drho, &mut rho, &mut p, inv_rho, |i, d, r, p, inv| {
             // (a particle with no wall within reach keeps its fluid part)
-            if pairs && bgrid.may_find(walls.x[i]) {
+            if pairs && self.near_walls[i] {
                 *d = NeighborList::with(|nb| continuity_at(&walls, nb, i, *d, true));
             }
             *r = (*r + dt * *d).max(rho_min);
@@ -483,7 +487,7 @@ impl Wcsph {
             if pairs {
                 // (a particle with no wall within reach: body force and
                 // contact plus its fluid part, as momentum_at adds them)
-                *a = if bgrid.may_find(walls.x[i]) {
+                *a = if self.near_walls[i] {
                     NeighborList::with(|nb| momentum_at(&walls, nb, i, *v, *a, true))
                 } else {
                     walls.body_at(walls.x[i]) + *a
@@ -524,6 +528,9 @@ impl Wcsph {
         } else {
             0.0
         };
+        if self.pairs_once && s.grid.forward_ready() {
+            s.grid.may_find_sorted(&s.bgrid, &mut self.near_walls);
+        }
         self.continuity_update(s, t, dt, rho_min, &mut inv_rho, &self.grad_rho);
         self.wall_pass(s, t);
         lap.lap(&mut s.timers.density);
