@@ -968,6 +968,29 @@ mod tests {
             prop_assert_eq!(pairs, want);
         }
 
+        /// `may_find_sorted` answers as `may_find` does point by point, for
+        /// walls anywhere (or none) and fluid points in and out of reach.
+        #[test]
+        fn may_find_sorted_equals_per_point(
+            pts in prop::collection::vec((-0.5f64..2.5, -0.5f64..1.5), 1..250),
+            walls in prop::collection::vec((-0.5f64..2.5, -0.5f64..1.5), 0..40),
+            radius in 0.05f64..0.6,
+        ) {
+            let pts: Vec<Vec2> = pts.into_iter().map(|(a, b)| Vec2::new(a, b)).collect();
+            let walls: Vec<Vec2> = walls.into_iter().map(|(a, b)| Vec2::new(a, b)).collect();
+            let mut grid = Grid::new(Vec2::ZERO, Vec2::new(2.0, 1.0), radius, None);
+            let mut wgrid = grid.clone();
+            wgrid.rebuild(&walls);
+            wgrid.mark_near();
+            grid.rebuild(&pts);
+            let sorted: Vec<Vec2> = grid.order().iter().map(|&k| pts[k as usize]).collect();
+            grid.mark_sorted();
+            let mut near = Vec::new();
+            grid.may_find_sorted(&wgrid, &mut near);
+            let want: Vec<bool> = sorted.iter().map(|&p| wgrid.may_find(p)).collect();
+            prop_assert_eq!(near, want);
+        }
+
         /// `fold_forward_cached` hands over the blocks `fold_forward_lists`
         /// does, entry for entry and bit for bit (indices, x_ij, r²), on
         /// the AVX-512 and the portable paths, with coincident points and
