@@ -504,18 +504,8 @@ impl Grid {
         assert!(self.forward_ready());
         let r2max = self.radius * self.radius;
         let xi = points[i];
-        let (cx, cy) = self.cell_coords(xi);
-        let right = (cx + 1).min(self.nx - 1);
-        let own = (i + 1, self.cell_start[cy * self.nx + right + 1] as usize);
-        let up = if cy + 1 < self.ny {
-            let base = (cy + 1) * self.nx;
-            (
-                self.cell_start[base + cx.saturating_sub(1)] as usize,
-                self.cell_start[base + right + 1] as usize,
-            )
-        } else {
-            (0, 0)
-        };
+        let (own_end, up) = self.forward_ranges(self.cell_coords(xi));
+        let own = (i + 1, own_end);
         let mut acc = init;
         list.len = 0;
         list.bound = points.len();
@@ -602,18 +592,13 @@ impl Grid {
         if l.len > 0 { f(init, l) } else { init }
     }
 
-    /// Fill `cell` with the forward candidates of the cell at `key`: the
-    /// points of that cell and the next one of its row, then of the three
-    /// cells above (the ranges of [`Grid::fold_forward_lists`], the own
-    /// one from the cell's first point).
-    fn load_forward_cell(&self, key: (usize, usize), points: &[Vec2], cell: &mut ForwardCell) {
-        let (cx, cy) = key;
+    /// The forward ranges of cell `(cx, cy)`: where the points of the cell
+    /// and of the next one in its row end, and the points of the (up to)
+    /// three cells of the row above.
+    #[inline]
+    fn forward_ranges(&self, (cx, cy): (usize, usize)) -> (usize, (usize, usize)) {
         let right = (cx + 1).min(self.nx - 1);
-        let c = cy * self.nx + cx;
-        let own = (
-            self.cell_start[c] as usize,
-            self.cell_start[cy * self.nx + right + 1] as usize,
-        );
+        let own_end = self.cell_start[cy * self.nx + right + 1] as usize;
         let up = if cy + 1 < self.ny {
             let base = (cy + 1) * self.nx;
             (
@@ -623,6 +608,17 @@ impl Grid {
         } else {
             (0, 0)
         };
+        (own_end, up)
+    }
+
+    /// Fill `cell` with the forward candidates of the cell at `key`: the
+    /// points of that cell and the next one of its row, then of the three
+    /// cells above (the ranges of [`Grid::fold_forward_lists`], the own
+    /// one from the cell's first point).
+    fn load_forward_cell(&self, key: (usize, usize), points: &[Vec2], cell: &mut ForwardCell) {
+        let c = key.1 * self.nx + key.0;
+        let (own_end, up) = self.forward_ranges(key);
+        let own = (self.cell_start[c] as usize, own_end);
         cell.key = Some(key);
         cell.points = points.len();
         cell.ready = None;

@@ -1347,6 +1347,45 @@ mod x86 {
         o
     }
 
+    /// Store the lanes `inside` of `x_ij`, r² and the indices `j` (the low
+    /// 8 of its 16) at entry `n` of the list, compressed to its front: all
+    /// 8 lanes are stored (a compressing store to memory is several times
+    /// slower on Intel cores); the ones past the kept lanes are overwritten
+    /// later or ignored.
+    ///
+    /// # Safety
+    /// AVX-512F; `n + 8 <= LIST_CAP + LIST_PAD`.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    unsafe fn store_kept(
+        list: &mut NeighborList,
+        n: usize,
+        inside: __mmask8,
+        [dx, dy, r2]: [__m512d; 3],
+        j: __m512i,
+    ) {
+        // SAFETY: per the function's contract, every store lies within
+        // the arrays' LIST_CAP + LIST_PAD entries.
+        unsafe {
+            _mm512_storeu_pd(
+                list.dx.as_mut_ptr().add(n),
+                _mm512_maskz_compress_pd(inside, dx),
+            );
+            _mm512_storeu_pd(
+                list.dy.as_mut_ptr().add(n),
+                _mm512_maskz_compress_pd(inside, dy),
+            );
+            _mm512_storeu_pd(
+                list.r2.as_mut_ptr().add(n),
+                _mm512_maskz_compress_pd(inside, r2),
+            );
+            _mm256_storeu_si256(
+                list.j.as_mut_ptr().add(n) as *mut __m256i,
+                _mm512_castsi512_si256(_mm512_maskz_compress_epi32(inside as u16, j)),
+            );
+        }
+    }
+
     /// [`compact_cell`](super::compact_cell) with AVX-512F from candidate
     /// `k0` on: 8 candidates per iteration, from plain loads of the cell's
     /// split positions (the padding after the last lies at infinity).
@@ -1383,22 +1422,7 @@ mod x86 {
                 let r2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
                 let inside = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r2, r2max_v)
                     & _mm512_cmp_pd_mask::<_CMP_GT_OQ>(r2, zero);
-                _mm512_storeu_pd(
-                    list.dx.as_mut_ptr().add(n),
-                    _mm512_maskz_compress_pd(inside, dx),
-                );
-                _mm512_storeu_pd(
-                    list.dy.as_mut_ptr().add(n),
-                    _mm512_maskz_compress_pd(inside, dy),
-                );
-                _mm512_storeu_pd(
-                    list.r2.as_mut_ptr().add(n),
-                    _mm512_maskz_compress_pd(inside, r2),
-                );
-                _mm256_storeu_si256(
-                    list.j.as_mut_ptr().add(n) as *mut __m256i,
-                    _mm512_castsi512_si256(_mm512_maskz_compress_epi32(inside as u16, j)),
-                );
+                store_kept(list, n, inside, [dx, dy, r2], j);
                 n += inside.count_ones() as usize;
             }
             k += 8;
@@ -1455,29 +1479,11 @@ mod x86 {
             let inside = _mm512_mask_cmp_pd_mask::<_CMP_LT_OQ>(in_range, r2, r2max_v)
                 & _mm512_cmp_pd_mask::<_CMP_GT_OQ>(r2, zero);
             let j = _mm512_add_epi32(_mm512_set1_epi32(k as i32), iota);
-            // Compress in registers, then store all 8 lanes: a compressing
-            // store to memory is several times slower on Intel cores. The
-            // lanes past the kept ones are overwritten later or ignored.
             // SAFETY: the stores write 8 elements from index n, and
             // n + 8 <= LIST_CAP + LIST_PAD (n + (e − k) <= LIST_CAP holds
             // throughout: n grows by at most cnt while k grows by cnt).
             unsafe {
-                _mm512_storeu_pd(
-                    list.dx.as_mut_ptr().add(n),
-                    _mm512_maskz_compress_pd(inside, dx),
-                );
-                _mm512_storeu_pd(
-                    list.dy.as_mut_ptr().add(n),
-                    _mm512_maskz_compress_pd(inside, dy),
-                );
-                _mm512_storeu_pd(
-                    list.r2.as_mut_ptr().add(n),
-                    _mm512_maskz_compress_pd(inside, r2),
-                );
-                _mm256_storeu_si256(
-                    list.j.as_mut_ptr().add(n) as *mut __m256i,
-                    _mm512_castsi512_si256(_mm512_maskz_compress_epi32(inside as u16, j)),
-                );
+                store_kept(list, n, inside, [dx, dy, r2], j);
             }
             n += inside.count_ones() as usize;
             k += cnt;
