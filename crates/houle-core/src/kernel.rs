@@ -240,6 +240,25 @@ mod tests {
 
     const KINDS: [KernelKind; 2] = [KernelKind::CubicSpline, KernelKind::WendlandC2];
 
+    /// The whole-vector factors are those of `grad_factors`, bit for bit,
+    /// the padding (any r²) included.
+    #[test]
+    fn grad_factors_lanes_equal_grad_factors() {
+        for kind in KINDS {
+            let k = Kernel::new(kind, 0.3);
+            let r2: Vec<Real> = (0..64)
+                .map(|i| (0.6 * i as Real / 63.0).powi(2) + 1e-9)
+                .collect();
+            let (mut a, mut b) = (vec![0.0; 64], vec![0.0; 64]);
+            k.grad_factors(&r2, &mut a);
+            k.grad_factors_lanes(&r2, &mut b);
+            assert_eq!(
+                a.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                b.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+            );
+        }
+    }
+
     /// The division-free factor is ∂W/∂r / r to rounding (1e-12 relative).
     #[test]
     fn grad_factor_is_dw_over_r() {

@@ -526,6 +526,7 @@ impl Grid {
         }
         acc
     }
+
     /// [`Grid::fold_forward_lists`], with the candidates of the cell of `i`
     /// kept in `cell` between calls: the same blocks, in the same order,
     /// with the same values, but the positions of the five cells'
@@ -536,7 +537,8 @@ impl Grid {
     /// before it hands over its own (into the cache's second list), so
     /// that a list is read well after its stores. A cell whose candidates
     /// could fill more than one block takes the uncached path (with
-    /// `list`).
+    /// `list`). A `cell` serves one set of points: take it from
+    /// [`ForwardCell::with`] (emptied) for each pass.
     ///
     /// Panics unless [`Grid::forward_ready`].
     #[inline]
@@ -653,7 +655,8 @@ impl Grid {
 pub struct ForwardCell {
     /// The cell held (cell coordinates), `None` before the first load.
     key: Option<(usize, usize)>,
-    /// Length of the points it was loaded from (a new point set reloads).
+    /// Length of the points it was loaded from (points of another length
+    /// reload it; [`ForwardCell::with`] empties it for a new pass).
     points: usize,
     /// The cell's points: `start..end` (the first candidates).
     start: usize,
