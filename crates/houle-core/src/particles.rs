@@ -64,6 +64,14 @@ impl Fluid {
 
     /// Reorder every array so that new index `k` holds old particle `order[k]`.
     pub fn permute(&mut self, order: &[u32], scratch: &mut PermuteScratch) {
+        self.permute_kept(order, scratch, true);
+    }
+
+    /// [`Fluid::permute`], leaving out (unless `derived`) the arrays a
+    /// step recomputes for every particle after its reorder before it
+    /// reads them: `a`, `drho` and `p`. They then hold stale values in
+    /// the new order until the step writes them.
+    pub fn permute_kept(&mut self, order: &[u32], scratch: &mut PermuteScratch, derived: bool) {
         fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32], tmp: &mut Vec<T>) {
             tmp.clear();
             tmp.extend(order.iter().map(|&k| v[k as usize]));
@@ -85,13 +93,20 @@ impl Fluid {
         } = self;
         let PermuteScratch { v2, r, u } = scratch;
         let first = || {
-            for arr in [x, v, a, x0] {
+            for arr in [x, v, x0] {
                 apply(arr, order, v2);
+            }
+            if derived {
+                apply(a, order, v2);
             }
         };
         let second = || {
-            for arr in [rho, drho, p, m] {
+            for arr in [rho, m] {
                 apply(arr, order, r);
+            }
+            if derived {
+                apply(drho, order, r);
+                apply(p, order, r);
             }
             apply(id, order, u);
         };

@@ -305,6 +305,13 @@ impl State {
 
     /// Rebuild the fluid grid and reorder the fluid arrays by cell.
     pub fn rebuild_fluid_grid(&mut self) {
+        self.rebuild_fluid_grid_kept(true);
+    }
+
+    /// [`State::rebuild_fluid_grid`], reordering `a`, `drho` and `p` only
+    /// with `derived` ([`Fluid::permute_kept`]): for a step that writes
+    /// them for every particle before it reads them.
+    pub fn rebuild_fluid_grid_kept(&mut self, derived: bool) {
         self.grid.rebuild(&self.fluid.x);
         let Self {
             grid,
@@ -312,7 +319,7 @@ impl State {
             permute,
             ..
         } = self;
-        fluid.permute(grid.order(), permute);
+        fluid.permute_kept(grid.order(), permute, derived);
         grid.mark_sorted();
     }
 

@@ -515,7 +515,9 @@ impl Wcsph {
         kick: Option<Real>,
         lap: &mut Lap,
     ) -> (Real, Real) {
-        s.rebuild_fluid_grid();
+        // (a, drho and p are written below for every particle before they
+        // are read: not reordered)
+        s.rebuild_fluid_grid_kept(false);
         lap.lap(&mut s.timers.neighbors);
         let mut inv_rho = std::mem::take(&mut self.inv_rho);
         Self::inverse_densities(s, &mut inv_rho);
