@@ -49,6 +49,14 @@ pub struct Kernel {
     norm: Real,
 }
 
+/// The Wendland C2 gradient factor `c·(1 − ½·r/h)³` at r² (the operations
+/// of every loop that computes it, in their order).
+#[inline(always)]
+fn wendland_factor(c: Real, inv_h: Real, r2: Real) -> Real {
+    let a = 1.0 - 0.5 * (r2.sqrt() * inv_h);
+    c * (a * a * a)
+}
+
 impl Kernel {
     /// A kernel of the given kind and smoothing length `h` (m, > 0).
     pub fn new(kind: KernelKind, h: Real) -> Self {
@@ -143,6 +151,12 @@ impl Kernel {
         }
     }
 
+    /// `−5·σ/h²`, the constant of the Wendland C2 gradient factor.
+    #[inline(always)]
+    fn wendland_c(&self) -> Real {
+        -5.0 * self.norm * self.inv_h * self.inv_h
+    }
+
     /// `out[k] = grad_factor(sqrt(r2[k]))` for every `k`, for `0 < r² < (2h)²`
     /// (a [`crate::neighbors::NeighborList`]'s block): the same values as
     /// [`Kernel::grad_factor`], in a loop without branches that the
@@ -152,10 +166,9 @@ impl Kernel {
         let inv_h = self.inv_h;
         match self.kind {
             KernelKind::WendlandC2 => {
-                let c = -5.0 * self.norm * inv_h * inv_h;
+                let c = self.wendland_c();
                 for (o, &r2) in out.iter_mut().zip(r2) {
-                    let a = 1.0 - 0.5 * (r2.sqrt() * inv_h);
-                    *o = c * (a * a * a);
+                    *o = wendland_factor(c, inv_h, r2);
                 }
             }
             KernelKind::CubicSpline => {
@@ -183,12 +196,10 @@ impl Kernel {
         assert!(r2.len() == out.len() && r2.len().is_multiple_of(8));
         match self.kind {
             KernelKind::WendlandC2 => {
-                let inv_h = self.inv_h;
-                let c = -5.0 * self.norm * inv_h * inv_h;
+                let (c, inv_h) = (self.wendland_c(), self.inv_h);
                 for (o, r2) in out.chunks_exact_mut(8).zip(r2.chunks_exact(8)) {
                     for l in 0..8 {
-                        let a = 1.0 - 0.5 * (r2[l].sqrt() * inv_h);
-                        o[l] = c * (a * a * a);
+                        o[l] = wendland_factor(c, inv_h, r2[l]);
                     }
                 }
             }
