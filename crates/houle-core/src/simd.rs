@@ -250,24 +250,26 @@ pub struct ContinuityI {
     pub grad_i: Vec2,
 }
 
-/// Lane sums of `dρ_i/dt` over a block (`nb.f` holding ∂W/∂r / r):
+/// `dρ_i/dt` over a block (`nb.f` holding ∂W/∂r / r): the sum of
 /// `m_j (v_ij·x_ij) f + 2δhc0 (ρ_i − ρ_j − ρ^H_ij) f m_j/ρ_j` (the
 /// δ-SPH term of Molteni & Colagrossi 2009 with the correction of Fourtakas
-/// et al. 2019, or the renormalised one of Antuono et al. 2010).
+/// et al. 2019, or the renormalised one of Antuono et al. 2010), summed in
+/// 8 lanes (entry `k` in lane `k % 8`) and then over the lanes by
+/// [`lane_sum`].
 #[inline]
-pub fn continuity_lanes(nb: &NeighborList, fl: &FluidView<'_>, c: &ContinuityI) -> [Real; LANES] {
+pub fn continuity_rate(nb: &NeighborList, fl: &FluidView<'_>, c: &ContinuityI) -> Real {
     continuity_sum(nb, fl, c, None)
 }
 
-/// [`continuity_lanes`] or [`continuity_pairs`]: the lane sums, and with
-/// a `mirror` the mirrored terms added to its particles.
+/// [`continuity_rate`] or [`continuity_pairs`]: the sum, and with a
+/// `mirror` the mirrored terms added to its particles.
 #[inline(always)]
 fn continuity_sum(
     nb: &NeighborList,
     fl: &FluidView<'_>,
     c: &ContinuityI,
     mirror: Option<Mirror<'_, Real>>,
-) -> [Real; LANES] {
+) -> Real {
     fl.check(nb, false, c.renormalised);
     let window = mirror.as_ref().map_or(0, |m| m.check(nb));
     #[cfg(target_arch = "x86_64")]
@@ -277,18 +279,14 @@ fn continuity_sum(
             return unsafe { x86::continuity_avx512(nb, fl, c, mirror) };
         }
     }
-    continuity_portable(nb, fl, c, mirror)
+    lane_sum(continuity_portable(nb, fl, c, mirror))
 }
 
-/// The portable path of [`continuity_lanes`], operation for operation the
+/// The portable path of [`continuity_rate`], operation for operation the
 /// same as the AVX-512 one.
 #[inline(always)]
-pub fn continuity_lanes_portable(
-    nb: &NeighborList,
-    fl: &FluidView<'_>,
-    c: &ContinuityI,
-) -> [Real; LANES] {
-    continuity_portable(nb, fl, c, None)
+pub fn continuity_rate_portable(nb: &NeighborList, fl: &FluidView<'_>, c: &ContinuityI) -> Real {
+    lane_sum(continuity_portable(nb, fl, c, None))
 }
 
 /// The portable path of [`continuity_sum`] (each `j` gets one update per
@@ -368,19 +366,16 @@ pub struct MomentumI {
     pub eta2_nu: Real,
 }
 
-/// Lane sums of the fluid–fluid acceleration of `i` over a block (`nb.f`
-/// holding ∂W/∂r / r): pressure, Monaghan (1992) Π for approaching pairs,
-/// Morris et al. (1997) laminar viscosity.
+/// The fluid–fluid acceleration of `i` over a block (`nb.f` holding
+/// ∂W/∂r / r): pressure, Monaghan (1992) Π for approaching pairs, Morris
+/// et al. (1997) laminar viscosity; each component summed as
+/// [`continuity_rate`].
 #[inline]
-pub fn momentum_lanes(
-    nb: &NeighborList,
-    fl: &FluidView<'_>,
-    c: &MomentumI,
-) -> ([Real; LANES], [Real; LANES]) {
+pub fn momentum_accel(nb: &NeighborList, fl: &FluidView<'_>, c: &MomentumI) -> Vec2 {
     momentum_sum(nb, fl, c, None)
 }
 
-/// [`momentum_lanes`] or [`momentum_pairs`]: the lane sums, and with a
+/// [`momentum_accel`] or [`momentum_pairs`]: the sum, and with a
 /// `mirror` the mirrored terms subtracted from its particles.
 #[inline(always)]
 fn momentum_sum(
@@ -388,7 +383,7 @@ fn momentum_sum(
     fl: &FluidView<'_>,
     c: &MomentumI,
     mirror: Option<Mirror<'_, Vec2>>,
-) -> ([Real; LANES], [Real; LANES]) {
+) -> Vec2 {
     fl.check(nb, true, false);
     let window = mirror.as_ref().map_or(0, |m| m.check(nb));
     #[cfg(target_arch = "x86_64")]
@@ -398,18 +393,16 @@ fn momentum_sum(
             return unsafe { x86::momentum_avx512(nb, fl, c, mirror) };
         }
     }
-    momentum_portable(nb, fl, c, mirror)
+    let (ax, ay) = momentum_portable(nb, fl, c, mirror);
+    Vec2::new(lane_sum(ax), lane_sum(ay))
 }
 
-/// The portable path of [`momentum_lanes`], operation for operation the
+/// The portable path of [`momentum_accel`], operation for operation the
 /// same as the AVX-512 one.
 #[inline(always)]
-pub fn momentum_lanes_portable(
-    nb: &NeighborList,
-    fl: &FluidView<'_>,
-    c: &MomentumI,
-) -> ([Real; LANES], [Real; LANES]) {
-    momentum_portable(nb, fl, c, None)
+pub fn momentum_accel_portable(nb: &NeighborList, fl: &FluidView<'_>, c: &MomentumI) -> Vec2 {
+    let (ax, ay) = momentum_portable(nb, fl, c, None);
+    Vec2::new(lane_sum(ax), lane_sum(ay))
 }
 
 /// The portable path of [`momentum_sum`].
@@ -507,8 +500,8 @@ impl<T> Mirror<'_, T> {
 /// ([`crate::neighbors::Grid::fold_forward_lists`]), each pair once:
 /// with `T_ij = L v_ij − S x_ij` (`S = ((p_i + p_j)/(ρ_i ρ_j) − Π_ij) f`,
 /// `L = ν (1/ρ_i + 1/ρ_j) r² f/(r² + η²)`, `f` = ∂W/∂r / r in `nb.f`),
-/// returns the lane sums of `m_j T_ij` (the acceleration of `i`, as
-/// [`momentum_lanes`]) and subtracts `m_i T_ij` from `out[j − base]`
+/// returns the sum of `m_j T_ij` (the acceleration of `i`, as
+/// [`momentum_accel`]) and subtracts `m_i T_ij` from `out[j − base]`
 /// (Newton's third law: the same term, mirrored, for `j`). Panics if a
 /// neighbour is outside `base..base + out.len()`.
 #[inline]
@@ -519,14 +512,14 @@ pub fn momentum_pairs(
     pi: &PairI,
     out: &mut [Vec2],
     base: usize,
-) -> ([Real; LANES], [Real; LANES]) {
+) -> Vec2 {
     momentum_sum(nb, fl, c, Some(Mirror { pi: *pi, out, base }))
 }
 
 /// The fluid–fluid density rate of a block of forward neighbours, each
 /// pair once: with `A = f v_ij·x_ij` and `B = 2δhc0 ψ_ij f` (ψ_ij the
-/// corrected `ρ_i − ρ_j` of [`continuity_lanes`], antisymmetric), returns
-/// the lane sums of `m_j (A + B/ρ_j)` and adds `m_i (A − B/ρ_i)` to
+/// corrected `ρ_i − ρ_j` of [`continuity_rate`], antisymmetric), returns
+/// the sum of `m_j (A + B/ρ_j)` and adds `m_i (A − B/ρ_i)` to
 /// `out[j − base]`. Panics as [`momentum_pairs`].
 #[inline]
 pub fn continuity_pairs(
@@ -536,7 +529,7 @@ pub fn continuity_pairs(
     pi: &PairI,
     out: &mut [Real],
     base: usize,
-) -> [Real; LANES] {
+) -> Real {
     continuity_sum(nb, fl, c, Some(Mirror { pi: *pi, out, base }))
 }
 
@@ -801,6 +794,17 @@ mod x86 {
         (idx, mask)
     }
 
+    /// [`lane_sum`](super::lane_sum) of the 8 lanes, in registers (the
+    /// same additions in the same order): the halves' sums `a_l + a_{l+4}`,
+    /// then `(a0 + a4) + (a2 + a6)` and `(a1 + a5) + (a3 + a7)`, then theirs.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    fn lanes_total(a: __m512d) -> f64 {
+        let s = _mm256_add_pd(_mm512_castpd512_pd256(a), _mm512_extractf64x4_pd::<1>(a));
+        let t = _mm_add_pd(_mm256_castpd256_pd128(s), _mm256_extractf128_pd::<1>(s));
+        _mm_cvtsd_f64(_mm_add_sd(t, _mm_unpackhi_pd(t, t)))
+    }
+
     /// Load 8 entries of a block array from `k0`.
     ///
     /// # Safety
@@ -903,7 +907,7 @@ mod x86 {
         fl: &FluidView<'_>,
         c: &ContinuityI,
         mirror: Option<Mirror<'_, Real>>,
-    ) -> [Real; LANES] {
+    ) -> Real {
         let cv = continuity_v(c);
         let mirror = mirror.map(|m| {
             let set = _mm512_set1_pd;
@@ -928,10 +932,7 @@ mod x86 {
             }
             k0 += 8;
         }
-        let mut out8 = [0.0; LANES];
-        // SAFETY: out8 holds 8 f64.
-        unsafe { _mm512_storeu_pd(out8.as_mut_ptr(), acc) };
-        out8
+        lanes_total(acc)
     }
 
     /// The broadcast per-particle constants of the momentum terms.
@@ -1034,7 +1035,7 @@ mod x86 {
         fl: &FluidView<'_>,
         c: &MomentumI,
         mirror: Option<Mirror<'_, Vec2>>,
-    ) -> ([Real; LANES], [Real; LANES]) {
+    ) -> Vec2 {
         let cv = momentum_v(c);
         let mirror = mirror.map(|m| {
             let shift = _mm256_set1_epi32(m.base as i32);
@@ -1065,13 +1066,7 @@ mod x86 {
             }
             k0 += 8;
         }
-        let (mut ox, mut oy) = ([0.0; LANES], [0.0; LANES]);
-        // SAFETY: ox and oy hold 8 f64 each.
-        unsafe {
-            _mm512_storeu_pd(ox.as_mut_ptr(), ax);
-            _mm512_storeu_pd(oy.as_mut_ptr(), ay);
-        }
-        (ox, oy)
+        Vec2::new(lanes_total(ax), lanes_total(ay))
     }
 
     /// The entries `k0..k0 + SLICE` of a slice: their indices, the mask of
@@ -1681,9 +1676,9 @@ mod tests {
                 renormalised,
                 grad_i: Vec2::new(1.0, 2.0),
             };
-            let x = continuity_lanes(&nb, &fl, &ci);
-            let y = continuity_lanes_portable(&nb, &fl, &ci);
-            prop_assert_eq!(x.map(Real::to_bits), y.map(Real::to_bits));
+            let x = continuity_rate(&nb, &fl, &ci);
+            let y = continuity_rate_portable(&nb, &fl, &ci);
+            prop_assert_eq!(x.to_bits(), y.to_bits());
             let mi = MomentumI {
                 vi: Vec2::new(0.3, -0.2),
                 rhoi: 1003.0,
@@ -1694,10 +1689,9 @@ mod tests {
                 nu,
                 eta2_nu: 1e-8,
             };
-            let (ax, ay) = momentum_lanes(&nb, &fl, &mi);
-            let (bx, by) = momentum_lanes_portable(&nb, &fl, &mi);
-            prop_assert_eq!(ax.map(Real::to_bits), bx.map(Real::to_bits));
-            prop_assert_eq!(ay.map(Real::to_bits), by.map(Real::to_bits));
+            let a = momentum_accel(&nb, &fl, &mi);
+            let b = momentum_accel_portable(&nb, &fl, &mi);
+            prop_assert_eq!((a.x.to_bits(), a.y.to_bits()), (b.x.to_bits(), b.y.to_bits()));
         }
     }
 

@@ -677,7 +677,7 @@ simd::multiversion! {
                 // whole vectors (the lists have room past the last entry)
                 let n8 = nb.len.div_ceil(8) * 8;
                 c.k.grad_factors_lanes(&nb.r2[..n8], &mut nb.f[..n8]);
-                d + simd::lane_sum(simd::continuity_pairs(nb, &fl, &ci, &pi, out, base))
+                d + simd::continuity_pairs(nb, &fl, &ci, &pi, out, base)
             });
             out[i - base] += own;
         }
@@ -701,8 +701,7 @@ simd::multiversion! {
             let own = grid.fold_forward_cached(i, ctx.x, fc, nb, Vec2::ZERO, |a, nb| {
                 let n8 = nb.len.div_ceil(8) * 8;
                 c.k.grad_factors_lanes(&nb.r2[..n8], &mut nb.f[..n8]);
-                let (ax, ay) = simd::momentum_pairs(nb, &fl, &mi, &pi, out, base);
-                a + Vec2::new(simd::lane_sum(ax), simd::lane_sum(ay))
+                a + simd::momentum_pairs(nb, &fl, &mi, &pi, out, base)
             });
             out[i - base] += own;
         }
@@ -726,7 +725,7 @@ simd::multiversion! {
             ctx.grid.fold_neighbor_lists(xi, fx, nb, 0.0, |drho, nb| {
                 let n = nb.len;
                 c.k.grad_factors(&nb.r2[..n], &mut nb.f[..n]);
-                drho + simd::lane_sum(simd::continuity_lanes(nb, &fl, &ci))
+                drho + simd::continuity_rate(nb, &fl, &ci)
             })
         };
         // walls: dρ_i/dt += Σ_w m_w (v_i − v_w)·∇W_iw (prescribed v_w)
@@ -760,8 +759,7 @@ simd::multiversion! {
             ctx.grid.fold_neighbor_lists(xi, fx, nb, a, |a, nb| {
                 let n = nb.len;
                 c.k.grad_factors(&nb.r2[..n], &mut nb.f[..n]);
-                let (ax, ay) = simd::momentum_lanes(nb, &fl, &mi);
-                a + Vec2::new(simd::lane_sum(ax), simd::lane_sum(ay))
+                a + simd::momentum_accel(nb, &fl, &mi)
             })
         };
         // Wall neighbours w: the same with the extrapolated p_w, ρ_w, the
