@@ -70,7 +70,7 @@ pub fn field(w: &World, kind: FieldKind) -> Vec<Real> {
         FieldKind::Speed => par::fill(&mut out, |i| f.v[i].length()),
         FieldKind::Pressure => out.copy_from_slice(&f.p),
         FieldKind::Density => out.copy_from_slice(&f.rho),
-        FieldKind::Dye => par::fill(&mut out, |i| f.x0[i].y),
+        FieldKind::Dye => par::fill(&mut out, |i| f.y0[i]),
         FieldKind::Vorticity => {
             let s = &w.state;
             let k = w

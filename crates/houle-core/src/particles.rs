@@ -21,8 +21,9 @@ pub struct Fluid {
     pub m: Vec<Real>,
     /// Stable identity: index at creation, kept through reordering.
     pub id: Vec<u32>,
-    /// Position at creation (m): the dye colour field.
-    pub x0: Vec<Vec2>,
+    /// Height at creation (m): the dye colour field (the height only: the
+    /// reorder of every step moves 8 bytes a particle less than a position).
+    pub y0: Vec<Real>,
     next_id: u32,
 }
 
@@ -59,7 +60,7 @@ impl Fluid {
         self.p.push(0.0);
         self.m.push(m);
         self.id.push(id);
-        self.x0.push(x);
+        self.y0.push(x.y);
     }
 
     /// Reorder every array so that new index `k` holds old particle `order[k]`.
@@ -77,13 +78,15 @@ impl Fluid {
             tmp.extend(order.iter().map(|&k| v[k as usize]));
             std::mem::swap(v, tmp);
         }
-        // two parts, one per thread, each with its own scratch (no more
-        // scratch than a serial reorder: 16 + 8 + 4 bytes a particle)
+        // two parts of about equal size (32 and 28 bytes a particle, 48
+        // and 44 with the derived arrays), one per thread, each with its
+        // own scratch (no more scratch than a serial reorder: 16 + 8 + 4
+        // bytes a particle)
         let Fluid {
             x,
             v,
             a,
-            x0,
+            y0,
             rho,
             drho,
             p,
@@ -93,7 +96,7 @@ impl Fluid {
         } = self;
         let PermuteScratch { v2, r, u } = scratch;
         let first = || {
-            for arr in [x, v, x0] {
+            for arr in [x, v] {
                 apply(arr, order, v2);
             }
             if derived {
@@ -101,7 +104,7 @@ impl Fluid {
             }
         };
         let second = || {
-            for arr in [rho, m] {
+            for arr in [rho, m, y0] {
                 apply(arr, order, r);
             }
             if derived {
@@ -119,7 +122,7 @@ impl Fluid {
         self.x.shrink_to_fit();
         self.v.shrink_to_fit();
         self.a.shrink_to_fit();
-        self.x0.shrink_to_fit();
+        self.y0.shrink_to_fit();
         self.rho.shrink_to_fit();
         self.drho.shrink_to_fit();
         self.p.shrink_to_fit();
@@ -140,7 +143,7 @@ impl Fluid {
         apply(&mut self.x, keep);
         apply(&mut self.v, keep);
         apply(&mut self.a, keep);
-        apply(&mut self.x0, keep);
+        apply(&mut self.y0, keep);
         apply(&mut self.rho, keep);
         apply(&mut self.drho, keep);
         apply(&mut self.p, keep);

@@ -333,6 +333,30 @@ impl State {
     /// (−[`WALL_TOLERANCE`](crate::domain::WALL_TOLERANCE)·dx: only
     /// particles that went that far past a wall plane are put back).
     pub fn apply_domain(&mut self, clamp: Option<(Real, Real)>, inset: Real) {
+        self.place_fluid(clamp, inset, None);
+    }
+
+    /// A kick and a drift, `v ← v + half·a` then `x ← x + dt·v` for every
+    /// fluid particle, and then [`State::apply_domain`]: one pass over the
+    /// particles instead of two (the same operations on each).
+    pub fn kick_drift_domain(
+        &mut self,
+        half: Real,
+        dt: Real,
+        clamp: Option<(Real, Real)>,
+        inset: Real,
+    ) {
+        self.place_fluid(clamp, inset, Some((half, dt)));
+    }
+
+    /// [`State::apply_domain`], each particle first kicked and drifted
+    /// where `kick_drift = Some((half, dt))`.
+    fn place_fluid(
+        &mut self,
+        clamp: Option<(Real, Real)>,
+        inset: Real,
+        kick_drift: Option<(Real, Real)>,
+    ) {
         // (every flag is written below: sized, not cleared)
         self.keep.resize(self.fluid.len(), true);
         let Self {
@@ -342,26 +366,28 @@ impl State {
             domain_chunks,
             ..
         } = self;
+        let Fluid { x, v, a, .. } = fluid;
+        let a = &*a;
         // Each particle on its own, in parallel; a chunk returns whether a
         // particle drained and how many were clamped (a count: the same
         // for any split).
-        par::map_chunks3(
-            &mut fluid.x,
-            &mut fluid.v,
-            keep,
-            DOMAIN_CHUNK,
-            domain_chunks,
-            |_, xs, vs, ks| {
-                let (mut drained, mut clamps) = (false, 0);
-                for ((x, v), k) in xs.iter_mut().zip(vs.iter_mut()).zip(ks.iter_mut()) {
-                    let placed = d.place(x, v, clamp, inset);
-                    *k = placed != Placed::Drained;
-                    drained |= !*k;
-                    clamps += u64::from(placed == Placed::Clamped);
+        par::map_chunks3(x, v, keep, DOMAIN_CHUNK, domain_chunks, |c, xs, vs, ks| {
+            let (mut drained, mut clamps) = (false, 0);
+            if let Some((half, dt)) = kick_drift {
+                let a = &a[c * DOMAIN_CHUNK..][..xs.len()];
+                for ((x, v), a) in xs.iter_mut().zip(vs.iter_mut()).zip(a) {
+                    *v += *a * half;
+                    *x += *v * dt;
                 }
-                (drained, clamps)
-            },
-        );
+            }
+            for ((x, v), k) in xs.iter_mut().zip(vs.iter_mut()).zip(ks.iter_mut()) {
+                let placed = d.place(x, v, clamp, inset);
+                *k = placed != Placed::Drained;
+                drained |= !*k;
+                clamps += u64::from(placed == Placed::Clamped);
+            }
+            (drained, clamps)
+        });
         let mut drained = false;
         for &(dr, c) in domain_chunks.iter() {
             drained |= dr;

@@ -359,7 +359,7 @@ impl Session {
         let nw = &mut built.world.state;
         for k in 0..nw.fluid.len() {
             let old = order[nw.fluid.id[k] as usize];
-            nw.fluid.x0[k] = s.fluid.x0[old];
+            nw.fluid.y0[k] = s.fluid.y0[old];
         }
         nw.time = s.time;
         nw.steps = s.steps;

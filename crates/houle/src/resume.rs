@@ -85,7 +85,7 @@ pub(crate) fn save(cfg: &Config, w: &World, p: &Progress) -> Checkpoint {
     c.push("fluid.x", vec2s(&f.x));
     c.push("fluid.v", vec2s(&f.v));
     c.push("fluid.a", vec2s(&f.a));
-    c.push("fluid.x0", vec2s(&f.x0));
+    c.push("fluid.y0", Section::F64(f.y0.clone()));
     c.push("fluid.rho", Section::F64(f.rho.clone()));
     c.push("fluid.drho", Section::F64(f.drho.clone()));
     c.push("fluid.p", Section::F64(f.p.clone()));
@@ -199,7 +199,14 @@ pub(crate) fn restore(c: &Checkpoint, dir: &Path) -> Result<Restored, String> {
         f.x = pairs(c.f64("fluid.x").map_err(e)?, "fluid.x", n)?;
         f.v = pairs(c.f64("fluid.v").map_err(e)?, "fluid.v", n)?;
         f.a = pairs(c.f64("fluid.a").map_err(e)?, "fluid.a", n)?;
-        f.x0 = pairs(c.f64("fluid.x0").map_err(e)?, "fluid.x0", n)?;
+        // (checkpoints before the dye kept only the initial height hold
+        // the initial positions, "fluid.x0")
+        f.y0 = if c.get("fluid.y0").is_some() {
+            exact(c.f64("fluid.y0").map_err(e)?, "fluid.y0", n)?
+        } else {
+            let x0 = pairs(c.f64("fluid.x0").map_err(e)?, "fluid.x0", n)?;
+            x0.iter().map(|x| x.y).collect()
+        };
         f.rho = exact(c.f64("fluid.rho").map_err(e)?, "fluid.rho", n)?;
         f.drho = exact(c.f64("fluid.drho").map_err(e)?, "fluid.drho", n)?;
         f.p = exact(c.f64("fluid.p").map_err(e)?, "fluid.p", n)?;

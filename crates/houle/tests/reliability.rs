@@ -199,6 +199,40 @@ fn resume_and_thread_count_give_bit_identical_results() {
     }
 }
 
+/// A checkpoint of the earlier layout, which held the initial positions
+/// (`fluid.x0`) where it now holds the initial heights (`fluid.y0`, the
+/// dye), resumes to the same end as an uninterrupted run, dye included.
+#[test]
+fn a_checkpoint_with_initial_positions_resumes() {
+    let (a, b) = (tmp("x0a"), tmp("x0b"));
+    ok(&run(&a, &["--t-end", "0.2", "--checkpoint-every", "1000"]));
+    ok(&run(&b, &["--t-end", "0.1", "--checkpoint-every", "0.05"]));
+    let c = checkpoint(&b);
+    let (x, y0) = (c.f64("fluid.x").unwrap(), c.f64("fluid.y0").unwrap());
+    let mut old = Checkpoint::new(c.meta.clone());
+    for name in c.names() {
+        if name == "fluid.y0" {
+            // (any x: only the height is read)
+            let x0 = y0.iter().zip(x.chunks(2)).flat_map(|(&y, p)| [p[0], y]);
+            old.push("fluid.x0", houle_io::Section::F64(x0.collect()));
+        } else {
+            old.push(name, c.get(name).unwrap().clone());
+        }
+    }
+    old.write(&b.join("checkpoint.bin")).unwrap();
+    ok(&houle(&[
+        "resume",
+        b.to_str().unwrap(),
+        "--t-end",
+        "0.2",
+        "--quiet",
+    ]));
+    assert_same_run(&a, &b);
+    for d in [a, b] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
 /// Every file of a run directory is complete: each `.vtp` and `.pvd` is a
 /// closed VTK document (and the `.pvd` lists existing files), `probes.csv`
 /// and `run.json` parse, the checkpoint passes its checksum. Temporary

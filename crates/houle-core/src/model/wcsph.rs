@@ -823,16 +823,10 @@ impl Model for Wcsph {
         let mut lap = Lap::start();
         let dt = self.dt_next.min(dt_max);
         let half = 0.5 * dt;
-        {
-            let f = &mut s.fluid;
-            let a = &f.a;
-            par::for_each2(&mut f.v, &mut f.x, |i, v, x| {
-                *v += a[i] * half;
-                *x += *v * dt;
-            });
-        }
-        // Safety net at WALL_TOLERANCE·dx past the wall planes.
-        s.apply_domain(Some((0.0, 1.0)), -crate::domain::WALL_TOLERANCE * s.dx);
+        // kick, drift, and the safety net at WALL_TOLERANCE·dx past the
+        // wall planes
+        let inset = -crate::domain::WALL_TOLERANCE * s.dx;
+        s.kick_drift_domain(half, dt, Some((0.0, 1.0)), inset);
         lap.lap(&mut s.timers.integrate);
         let t1 = s.time + dt;
         let (vmax, amax) = self.evaluate(s, t1, dt, Some(half), &mut lap);
