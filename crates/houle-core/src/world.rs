@@ -368,6 +368,14 @@ impl State {
         } = self;
         let Fluid { x, v, a, .. } = fluid;
         let a = &*a;
+        // The box in which `place` changes nothing (no wrap, no opening, no
+        // clamp): inside the tank, and at least `inset` from its planes.
+        let (lo, hi) = if clamp.is_some() && inset > 0.0 {
+            (d.min + Vec2::splat(inset), d.max - Vec2::splat(inset))
+        } else {
+            (d.min, d.max)
+        };
+        let untouched = !d.periodic_x;
         // Each particle on its own, in parallel; a chunk returns whether a
         // particle drained and how many were clamped (a count: the same
         // for any split).
@@ -379,6 +387,15 @@ impl State {
                     *v += *a * half;
                     *x += *v * dt;
                 }
+            }
+            // almost every chunk: all inside that box (a test without
+            // branches; NaN fails it), so every particle is kept as it is
+            let inside = |ok: bool, x: &Vec2| {
+                ok & (x.x >= lo.x) & (x.x <= hi.x) & (x.y >= lo.y) & (x.y <= hi.y)
+            };
+            if untouched && xs.iter().fold(true, inside) {
+                ks.fill(true);
+                return (false, 0);
             }
             for ((x, v), k) in xs.iter_mut().zip(vs.iter_mut()).zip(ks.iter_mut()) {
                 let placed = d.place(x, v, clamp, inset);
