@@ -256,7 +256,7 @@ pub struct ContinuityI {
 /// et al. 2019, or the renormalised one of Antuono et al. 2010), summed in
 /// 8 lanes (entry `k` in lane `k % 8`) and then over the lanes by
 /// [`lane_sum`].
-#[inline]
+#[inline(always)]
 pub fn continuity_rate(nb: &NeighborList, fl: &FluidView<'_>, c: &ContinuityI) -> Real {
     continuity_sum(nb, fl, c, None)
 }
@@ -370,7 +370,7 @@ pub struct MomentumI {
 /// ∂W/∂r / r): pressure, Monaghan (1992) Π for approaching pairs, Morris
 /// et al. (1997) laminar viscosity; each component summed as
 /// [`continuity_rate`].
-#[inline]
+#[inline(always)]
 pub fn momentum_accel(nb: &NeighborList, fl: &FluidView<'_>, c: &MomentumI) -> Vec2 {
     momentum_sum(nb, fl, c, None)
 }
@@ -504,7 +504,7 @@ impl<T> Mirror<'_, T> {
 /// [`momentum_accel`]) and subtracts `m_i T_ij` from `out[j − base]`
 /// (Newton's third law: the same term, mirrored, for `j`). Panics if a
 /// neighbour is outside `base..base + out.len()`.
-#[inline]
+#[inline(always)]
 pub fn momentum_pairs(
     nb: &NeighborList,
     fl: &FluidView<'_>,
@@ -521,7 +521,7 @@ pub fn momentum_pairs(
 /// corrected `ρ_i − ρ_j` of [`continuity_rate`], antisymmetric), returns
 /// the sum of `m_j (A + B/ρ_j)` and adds `m_i (A − B/ρ_i)` to
 /// `out[j − base]`. Panics as [`momentum_pairs`].
-#[inline]
+#[inline(always)]
 pub fn continuity_pairs(
     nb: &NeighborList,
     fl: &FluidView<'_>,
