@@ -50,6 +50,9 @@ pub struct Grid {
     near: Vec<bool>,
 }
 
+/// Points per task of the cells pass of [`Grid::rebuild`].
+const CELL_CHUNK: usize = 2048;
+
 impl Grid {
     /// A grid covering `[min, max]` (m) for a search radius `radius` (m).
     /// With `period_x = Some(L)`, x is periodic over `[min.x, min.x + L)`.
@@ -134,7 +137,17 @@ impl Grid {
         self.sorted = false;
         let mut cell_of = std::mem::take(&mut self.cell_of);
         cell_of.resize(n, 0);
-        {
+        if self.period_x.is_none() {
+            let g = crate::simd::CellGrid {
+                origin: self.origin,
+                inv: self.inv_cell,
+                nx: self.nx,
+                ny: self.ny,
+            };
+            crate::par::for_each_chunk(&mut cell_of, CELL_CHUNK, |c, out| {
+                crate::simd::cells_of(g, &x[c * CELL_CHUNK..][..out.len()], out)
+            });
+        } else {
             let g = &*self;
             crate::par::fill(&mut cell_of, |i| {
                 let (cx, cy) = g.cell_coords(x[i]);

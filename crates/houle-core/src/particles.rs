@@ -73,15 +73,6 @@ impl Fluid {
     /// reads them: `a`, `drho` and `p`. They then hold stale values in
     /// the new order until the step writes them.
     pub fn permute_kept(&mut self, order: &[u32], scratch: &mut PermuteScratch, derived: bool) {
-        fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32], tmp: &mut Vec<T>) {
-            tmp.clear();
-            tmp.extend(order.iter().map(|&k| v[k as usize]));
-            std::mem::swap(v, tmp);
-        }
-        // two parts of about equal size (32 and 28 bytes a particle, 48
-        // and 44 with the derived arrays), one per thread, each with its
-        // own scratch (no more scratch than a serial reorder: 16 + 8 + 4
-        // bytes a particle)
         let Fluid {
             x,
             v,
@@ -95,25 +86,23 @@ impl Fluid {
             ..
         } = self;
         let PermuteScratch { v2, r, u } = scratch;
-        let first = || {
-            for arr in [x, v] {
-                apply(arr, order, v2);
-            }
-            if derived {
-                apply(a, order, v2);
-            }
-        };
-        let second = || {
-            for arr in [rho, m, y0] {
-                apply(arr, order, r);
-            }
-            if derived {
-                apply(drho, order, r);
-                apply(p, order, r);
-            }
-            apply(id, order, u);
-        };
-        crate::par::join(first, second);
+        // Two arrays at a time, one of positions or velocities and one of
+        // scalars, each with its own scratch (no more scratch than a serial
+        // reorder: 16 + 8 + 4 bytes a particle). Each thread takes the same
+        // half of both, the half of the particles the other loops of a
+        // step mostly give it, so it reads and writes memory its own core
+        // holds; splitting by arrays instead (one thread x and v, the other
+        // the scalars) made the reorder of the 10k step slower on 2 threads
+        // than on 1.
+        reorder_two(x, v2, rho, r, order);
+        reorder_two(v, v2, m, r, order);
+        if derived {
+            reorder_two(a, v2, drho, r, order);
+            reorder_two(y0, r, id, u, order);
+            reorder(p, r, order);
+        } else {
+            reorder_two(y0, r, id, u, order);
+        }
     }
 
     /// Release the spare capacity of every array (vectors grown by `push`
@@ -150,6 +139,40 @@ impl Fluid {
         apply(&mut self.m, keep);
         apply(&mut self.id, keep);
     }
+}
+
+/// `a[k] ← a[order[k]]` and `b[k] ← b[order[k]]` for every `k`, through the
+/// scratch arrays `ta` and `tb` (swapped with `a` and `b`), in two halves
+/// of `k` run in parallel.
+fn reorder_two<A: Copy + Default + Send + Sync, B: Copy + Default + Send + Sync>(
+    a: &mut Vec<A>,
+    ta: &mut Vec<A>,
+    b: &mut Vec<B>,
+    tb: &mut Vec<B>,
+    order: &[u32],
+) {
+    let n = order.len();
+    ta.resize(n, A::default());
+    tb.resize(n, B::default());
+    let h = n / 2;
+    let ((ta0, ta1), (tb0, tb1)) = (ta.split_at_mut(h), tb.split_at_mut(h));
+    let (ra, rb, (o0, o1)) = (&**a, &**b, order.split_at(h));
+    let gather = |t: &mut [A], s: &mut [B], o: &[u32]| {
+        for ((t, s), &k) in t.iter_mut().zip(s.iter_mut()).zip(o) {
+            *t = ra[k as usize];
+            *s = rb[k as usize];
+        }
+    };
+    crate::par::join(|| gather(ta0, tb0, o0), || gather(ta1, tb1, o1));
+    std::mem::swap(a, ta);
+    std::mem::swap(b, tb);
+}
+
+/// `a[k] ← a[order[k]]` for every `k`, through the scratch `t` (swapped).
+fn reorder<A: Copy + Default>(a: &mut Vec<A>, t: &mut Vec<A>, order: &[u32]) {
+    t.clear();
+    t.extend(order.iter().map(|&k| a[k as usize]));
+    std::mem::swap(a, t);
 }
 
 /// Reusable buffers for [`Fluid::permute`], so that reordering allocates

@@ -148,6 +148,51 @@ pub fn split_points(points: &[Vec2], s: usize, e: usize, cand: &mut Candidates, 
     n + (e - s)
 }
 
+/// The grid of [`cells_of`]: origin, inverse cell sizes and cell counts
+/// (a grid not periodic).
+#[derive(Clone, Copy, Debug)]
+pub struct CellGrid {
+    /// Lower corner (m).
+    pub origin: Vec2,
+    /// 1 / cell size along x and y (1/m).
+    pub inv: Vec2,
+    /// Cells along x and y (each ≥ 1, `nx·ny` below 2³¹).
+    pub nx: usize,
+    /// Cells along y.
+    pub ny: usize,
+}
+
+/// `out[k] = cy·nx + cx`, the cell of `x[k]`: `f = (x − origin)·inv` per
+/// axis, `c = min(trunc(f), n − 1)` for `f ≥ 1` and 0 otherwise (NaN
+/// included), the cells `Grid::cell_coords` finds without a period.
+///
+/// Panics unless `x` and `out` are as long.
+#[inline]
+pub fn cells_of(g: CellGrid, x: &[Vec2], out: &mut [u32]) {
+    assert!(x.len() == out.len() && g.nx >= 1 && g.ny >= 1 && g.nx * g.ny < 1 << 31);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx512() {
+            // SAFETY: AVX-512F is present (checked just above); the lengths
+            // were asserted.
+            return unsafe { x86::cells_of_avx512(g, x, out) };
+        }
+    }
+    cells_of_scalar(g, x, out)
+}
+
+/// The portable path of [`cells_of`].
+fn cells_of_scalar(g: CellGrid, x: &[Vec2], out: &mut [u32]) {
+    let clamp_cell = |f: Real, n: usize| {
+        if f >= 1.0 { (f as usize).min(n - 1) } else { 0 }
+    };
+    for (c, p) in out.iter_mut().zip(x) {
+        let cx = clamp_cell((p.x - g.origin.x) * g.inv.x, g.nx);
+        let cy = clamp_cell((p.y - g.origin.y) * g.inv.y, g.ny);
+        *c = (cy * g.nx + cx) as u32;
+    }
+}
+
 static ENABLED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
 
 /// Allow (the default) or forbid the vectorised paths, for tests and
@@ -1299,6 +1344,58 @@ mod x86 {
         }
     }
 
+    /// [`cells_of`](super::cells_of), 8 points at a time: for `f ≥ 1`,
+    /// `trunc(min(f, n − 1))` equals `min(trunc(f), n − 1)` (`n − 1` is an
+    /// integer and the truncation does not decrease), below 2³¹; the
+    /// other lanes (`f < 1`, NaN) are 0.
+    ///
+    /// # Safety
+    /// AVX-512F; `x.len() == out.len()`; `nx·ny < 2³¹`.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn cells_of_avx512(g: CellGrid, x: &[Vec2], out: &mut [u32]) {
+        let base = x.as_ptr() as *const f64;
+        let idx_x = _mm512_set_epi64(14, 12, 10, 8, 6, 4, 2, 0);
+        let idx_y = _mm512_set_epi64(15, 13, 11, 9, 7, 5, 3, 1);
+        let set = _mm512_set1_pd;
+        let (ox, oy, ix, iy) = (set(g.origin.x), set(g.origin.y), set(g.inv.x), set(g.inv.y));
+        let (mx, my) = (set((g.nx - 1) as Real), set((g.ny - 1) as Real));
+        let (one, nx) = (set(1.0), _mm256_set1_epi32(g.nx as i32));
+        let n = out.len();
+        let mut k = 0;
+        while k < n {
+            let cnt = (n - k).min(8);
+            let keep = ((1u32 << cnt) - 1) as u8;
+            let lanes = ((1u32 << (2 * cnt)) - 1) as u16;
+            // SAFETY: the masked loads read points k..k + cnt (below
+            // x.len()), the masked store writes out[k..k + cnt].
+            unsafe {
+                let lo = _mm512_maskz_loadu_pd(lanes as u8, base.add(2 * k));
+                let hi = _mm512_maskz_loadu_pd((lanes >> 8) as u8, base.add(2 * k + 8));
+                let fx =
+                    _mm512_mul_pd(_mm512_sub_pd(_mm512_permutex2var_pd(lo, idx_x, hi), ox), ix);
+                let fy =
+                    _mm512_mul_pd(_mm512_sub_pd(_mm512_permutex2var_pd(lo, idx_y, hi), oy), iy);
+                // (min with the finite bound first: where f ≥ 1 it is f
+                // or the bound, never NaN)
+                let cx = _mm512_maskz_cvttpd_epu32(
+                    _mm512_cmp_pd_mask::<_CMP_GE_OQ>(fx, one),
+                    _mm512_min_pd(fx, mx),
+                );
+                let cy = _mm512_maskz_cvttpd_epu32(
+                    _mm512_cmp_pd_mask::<_CMP_GE_OQ>(fy, one),
+                    _mm512_min_pd(fy, my),
+                );
+                let c = _mm256_add_epi32(_mm256_mullo_epi32(cy, nx), cx);
+                _mm512_mask_storeu_epi32(
+                    out.as_mut_ptr().add(k) as *mut i32,
+                    keep as u16,
+                    _mm512_castsi256_si512(c),
+                );
+            }
+            k += cnt;
+        }
+    }
+
     /// [`split_points`](super::split_points) with AVX-512F: 8 points per
     /// iteration (the last with masks).
     ///
@@ -1692,6 +1789,44 @@ mod tests {
             let a = momentum_accel(&nb, &fl, &mi);
             let b = momentum_accel_portable(&nb, &fl, &mi);
             prop_assert_eq!((a.x.to_bits(), a.y.to_bits()), (b.x.to_bits(), b.y.to_bits()));
+        }
+    }
+
+    proptest! {
+        /// The dispatched cells (AVX-512 where the CPU has it) are the
+        /// scalar path's, for points inside and outside the grid, on cell
+        /// edges, and not finite, and any count (partial last group).
+        #[test]
+        fn cells_of_matches_scalar(
+            pts in prop::collection::vec((-1.0f64..3.0, -1.0f64..2.0, 0u8..8), 0..70),
+            nx in 1usize..40,
+            ny in 1usize..30,
+        ) {
+            let g = CellGrid {
+                origin: Vec2::new(-0.25, 0.125),
+                inv: Vec2::new(nx as Real / 2.0, ny as Real / 1.5),
+                nx,
+                ny,
+            };
+            // some coordinates replaced by edges and non-finite values
+            let special = |v: f64, k: u8, o: f64, inv: f64| match k {
+                0 => Real::NAN,
+                1 => Real::INFINITY,
+                2 => Real::NEG_INFINITY,
+                3 => o + (v * 4.0).round() / inv,
+                4 => 1e300,
+                _ => v,
+            };
+            let x: Vec<Vec2> = pts
+                .iter()
+                .map(|&(a, b, k)| {
+                    Vec2::new(special(a, k, g.origin.x, g.inv.x), special(b, 7 - k, g.origin.y, g.inv.y))
+                })
+                .collect();
+            let (mut a, mut b) = (vec![0u32; x.len()], vec![0u32; x.len()]);
+            cells_of(g, &x, &mut a);
+            cells_of_scalar(g, &x, &mut b);
+            prop_assert_eq!(a, b);
         }
     }
 
