@@ -404,6 +404,22 @@ pub fn sum_u64<F: Fn(usize) -> u64 + Sync + Send>(n: usize, f: F) -> u64 {
     }
 }
 
+/// The first `Some(f(c))` in the order of `c` over `0..n` (the tasks may
+/// run in any order and stop early; the answer is the first one in order,
+/// so deterministic in parallel too).
+#[inline]
+pub fn find_first<R: Send, F: Fn(usize) -> Option<R> + Sync + Send>(n: usize, f: F) -> Option<R> {
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        (0..n).into_par_iter().find_map_first(f)
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        (0..n).find_map(f)
+    }
+}
+
 /// Maximum of `f(i)` over `0..n` (0 when n = 0). `max` is order-independent,
 /// so this is deterministic in parallel too.
 #[inline]

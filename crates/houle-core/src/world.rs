@@ -168,6 +168,9 @@ pub struct StepError {
 /// Particles per block of the health checks ([`State::check`]).
 const CHECK_BLOCK: usize = 64;
 
+/// Blocks per task of the health checks.
+const CHECK_TASK: usize = 64;
+
 /// Particles per task of [`State::apply_domain`].
 const DOMAIN_CHUNK: usize = 512;
 
@@ -176,7 +179,7 @@ crate::simd::multiversion! {
     /// that holds one failing the test without branches of
     /// [`State::check`] (finite velocity, positive finite density, inside
     /// `[lo, hi]`), or the number of blocks; compiled for AVX-512 where
-    /// the CPU has it (the check is serial).
+    /// the CPU has it.
     fn first_unfit_block(x: &[Vec2], v: &[Vec2], rho: &[Real], lo: Vec2, hi: Vec2, from: usize) -> usize {
         let blocks = x.chunks(CHECK_BLOCK).zip(v.chunks(CHECK_BLOCK)).zip(rho.chunks(CHECK_BLOCK));
         for (b, ((xs, vs), rs)) in blocks.enumerate().skip(from) {
@@ -433,9 +436,23 @@ impl State {
         // holding one that does not are checked particle by particle, in
         // order, so the first bad particle is the one a plain loop finds.
         let n = f.len();
+        let blocks = n.div_ceil(CHECK_BLOCK);
+        // from block `from` on, in tasks of CHECK_TASK blocks in parallel:
+        // the first unfit block of the first task that has one
+        let first_unfit = |from: usize| {
+            let tasks = (blocks - from).div_ceil(CHECK_TASK);
+            par::find_first(tasks, |t| {
+                let b0 = from + t * CHECK_TASK;
+                let b1 = (b0 + CHECK_TASK).min(blocks);
+                let (s, e) = (b0 * CHECK_BLOCK, (b1 * CHECK_BLOCK).min(n));
+                let b = first_unfit_block(&f.x[s..e], &f.v[s..e], &f.rho[s..e], lo, hi, 0);
+                (b < b1 - b0).then_some(b0 + b)
+            })
+            .unwrap_or(blocks)
+        };
         let mut from = 0;
         loop {
-            let b = first_unfit_block(&f.x, &f.v, &f.rho, lo, hi, from);
+            let b = first_unfit(from);
             let start = b * CHECK_BLOCK;
             if start >= n {
                 return Ok(());
@@ -488,14 +505,19 @@ impl State {
             return Ok(());
         };
         let f = &self.fluid;
-        // whole blocks without branches first, as in `check`
+        // whole blocks without branches first, as in `check`, in tasks
+        // of CHECK_TASK blocks in parallel (the first bad one in order)
         let inside = |r: &[Real]| r.iter().fold(true, |ok, &r| ok & (r >= lo) & (r <= hi));
-        let bad = f.rho.chunks(CHECK_BLOCK).enumerate().find_map(|(b, rs)| {
-            if inside(rs) {
-                return None;
-            }
-            let k = rs.iter().position(|&r| !(r >= lo && r <= hi))?;
-            Some(b * CHECK_BLOCK + k)
+        let task = CHECK_BLOCK * CHECK_TASK;
+        let bad = par::find_first(f.rho.len().div_ceil(task), |t| {
+            let rs = &f.rho[t * task..((t + 1) * task).min(f.rho.len())];
+            rs.chunks(CHECK_BLOCK).enumerate().find_map(|(b, rs)| {
+                if inside(rs) {
+                    return None;
+                }
+                let k = rs.iter().position(|&r| !(r >= lo && r <= hi))?;
+                Some(t * task + b * CHECK_BLOCK + k)
+            })
         });
         match bad {
             None => Ok(()),
@@ -552,21 +574,24 @@ impl World {
     /// Advance by one step of at most `dt_max` seconds; returns the step taken.
     pub fn step(&mut self, dt_max: Real) -> Result<Real, StepError> {
         let (model, state) = (&mut self.model, &mut self.state);
-        let dt = par::keep_busy(|| model.step(state, dt_max));
-        self.state.dt = dt;
-        self.state.time += dt;
-        self.state.steps += 1;
-        let mut lap = Lap::start();
-        let range = self.model.density_range(&self.state);
-        let r = self.state.check().and_then(|()| {
-            // (the hint only once a check has failed: it may cost a pass)
-            self.state.check_density(range, None).or_else(|_| {
-                let hint = self.model.instability_hint(&self.state);
-                self.state.check_density(range, hint)
-            })
-        });
-        lap.lap(&mut self.state.timers.integrate);
-        r.map(|_| dt)
+        // (the checks inside keep_busy too: they run in parallel)
+        par::keep_busy(|| {
+            let dt = model.step(state, dt_max);
+            state.dt = dt;
+            state.time += dt;
+            state.steps += 1;
+            let mut lap = Lap::start();
+            let range = model.density_range(state);
+            let r = state.check().and_then(|()| {
+                // (the hint only once a check has failed: it may cost a pass)
+                state.check_density(range, None).or_else(|_| {
+                    let hint = model.instability_hint(state);
+                    state.check_density(range, hint)
+                })
+            });
+            lap.lap(&mut state.timers.integrate);
+            r.map(|_| dt)
+        })
     }
 
     /// Step until the simulated time reaches `t` (the last step is shortened

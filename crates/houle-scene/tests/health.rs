@@ -110,13 +110,14 @@ fn wcsph_internal_state_round_trips() {
 
 /// The health check reports the first bad particle in index order, with
 /// the right field, wherever the bad particles sit in its blocks of 64
-/// (first, last, two in one block, in two blocks), and passes a particle
-/// past a wall plane by less than the tolerance.
+/// (first, last, two in one block, in two blocks) and in its parallel
+/// tasks of 4096 particles (both in one, in two, at a task's edge), and
+/// passes a particle past a wall plane by less than the tolerance.
 #[test]
 fn the_check_finds_the_first_bad_particle() {
-    let b = load("dam-break", &["domain.dx=0.05".into()]).unwrap();
-    let n = b.world.state.fluid.len();
-    assert!(n > 200);
+    let big = load("dam-break", &["domain.dx=0.012".into()]).unwrap();
+    let n = big.world.state.fluid.len();
+    assert!(n > 3 * 4096);
     type Spoil = fn(&mut houle_core::Fluid, usize);
     let spoils: [(&str, Spoil); 5] = [
         ("position", |f, i| f.x[i].y = Real::NAN),
@@ -125,6 +126,32 @@ fn the_check_finds_the_first_bad_particle() {
         ("density", |f, i| f.rho[i] = Real::NAN),
         ("escaped", |f, i| f.x[i].x = -1.0),
     ];
+    for (a, c) in [
+        (4095, 4096),
+        (5000, 4200),
+        (8191, 2 * 4096 + 64),
+        (9000, n - 1),
+    ] {
+        for (field, spoil) in spoils {
+            let mut s = big.world.state.clone();
+            spoil(&mut s.fluid, a);
+            // (the second one later in order, or in an earlier task's
+            // reach only when a < c)
+            (spoils[(a + c) % 5].1)(&mut s.fluid, c);
+            let e = s.check().unwrap_err();
+            let first = if c < a { c } else { a };
+            let want = if c < a { spoils[(a + c) % 5].0 } else { field };
+            assert_eq!((e.field, e.particle), (want, s.fluid.id[first]), "{a}, {c}");
+        }
+    }
+    let mut s = big.world.state.clone();
+    s.fluid.rho[n - 1] = 2000.0;
+    s.fluid.rho[4097] = 400.0;
+    let e = s.check_density(Some((500.0, 1500.0)), None).unwrap_err();
+    assert_eq!(e.particle, s.fluid.id[4097]);
+    let b = load("dam-break", &["domain.dx=0.05".into()]).unwrap();
+    let n = b.world.state.fluid.len();
+    assert!(n > 200);
     for (a, c) in [
         (0, 1),
         (63, 64),
