@@ -157,15 +157,21 @@ impl Grid {
         self.cell_of = cell_of;
         // counts of the first half of the points in cell_start[c + 1], of
         // the second in cursor[c]
-        self.cell_start.clear();
+        // (each half zeroes its own counts)
         self.cell_start.resize(ncell + 1, 0);
-        self.cursor.clear();
+        self.cell_start[0] = 0;
         self.cursor.resize(ncell, 0);
         let (first, second) = self.cell_of.split_at(n / 2);
         let (count_a, count_b) = (&mut self.cell_start[1..], &mut self.cursor[..]);
         crate::par::join(
-            || first.iter().for_each(|&c| count_a[c as usize] += 1),
-            || second.iter().for_each(|&c| count_b[c as usize] += 1),
+            || {
+                count_a.fill(0);
+                first.iter().for_each(|&c| count_a[c as usize] += 1)
+            },
+            || {
+                count_b.fill(0);
+                second.iter().for_each(|&c| count_b[c as usize] += 1)
+            },
         );
         // the prefix sum in a register (not through the array just
         // stored: a chain of store-to-load round trips)

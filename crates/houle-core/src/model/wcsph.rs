@@ -250,7 +250,9 @@ impl Wcsph {
     fn inverse_densities(s: &State, out: &mut Vec<Real>) {
         out.resize(s.fluid.len(), 0.0);
         let rho = &s.fluid.rho;
-        par::fill(out, |i| 1.0 / rho[i]);
+        par::for_each_chunk(out, RECIPROCAL_CHUNK, |c, out| {
+            reciprocals(&rho[c * RECIPROCAL_CHUNK..][..out.len()], out)
+        });
     }
 
     /// Renormalised density gradients (Antuono et al. 2010, after Randles &
@@ -555,6 +557,19 @@ impl Wcsph {
             dt = dt.min(0.5 * cfl * h * h / s.material.nu);
         }
         dt
+    }
+}
+
+/// Particles per task of [`Wcsph::inverse_densities`].
+const RECIPROCAL_CHUNK: usize = 4096;
+
+simd::multiversion! {
+    /// `out[k] = 1/x[k]` (a loop the compiler vectorises; a division is
+    /// correctly rounded on every path).
+    fn reciprocals(x: &[Real], out: &mut [Real]) -> () {
+        for (o, &x) in out.iter_mut().zip(x) {
+            *o = 1.0 / x;
+        }
     }
 }
 
