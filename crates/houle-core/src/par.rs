@@ -356,6 +356,48 @@ where
     }
 }
 
+/// `f(c, a_c, b_c, c_c, d_c)` for the chunks `c` of `size` elements of four
+/// arrays of equal length (chunk `c` starts at `c·size`), one task per
+/// chunk.
+#[inline]
+pub fn for_each_chunk4<A, B, C, D, F>(
+    a: &mut [A],
+    b: &mut [B],
+    c: &mut [C],
+    d: &mut [D],
+    size: usize,
+    f: F,
+) where
+    A: Send,
+    B: Send,
+    C: Send,
+    D: Send,
+    F: Fn(usize, &mut [A], &mut [B], &mut [C], &mut [D]) + Sync + Send,
+{
+    assert!(a.len() == b.len() && b.len() == c.len() && c.len() == d.len());
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        a.par_chunks_mut(size)
+            .zip(b.par_chunks_mut(size))
+            .zip(c.par_chunks_mut(size))
+            .zip(d.par_chunks_mut(size))
+            .enumerate()
+            .for_each(|(k, (((w, x), y), z))| f(k, w, x, y, z));
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        let it = a
+            .chunks_mut(size)
+            .zip(b.chunks_mut(size))
+            .zip(c.chunks_mut(size))
+            .zip(d.chunks_mut(size));
+        for (k, (((w, x), y), z)) in it.enumerate() {
+            f(k, w, x, y, z);
+        }
+    }
+}
+
 /// Call `(p, q) = f(i, &mut a[i], &mut b[i])` for every `i` and return
 /// the maxima of the `p` and of the `q` (0 when empty): deterministic, as
 /// [`max_of`]. Tasks of at most [`UNEVEN_MAX`] elements, as [`for_each4`].

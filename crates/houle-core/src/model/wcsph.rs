@@ -69,7 +69,7 @@ use crate::kernel::{Kernel, KernelKind};
 use crate::neighbors::{ForwardCell, Grid, NeighborList};
 use crate::params::{ParamDecl, ParamSet};
 use crate::particles::Boundary;
-use crate::world::{Lap, State};
+use crate::world::{Lap, Material, State};
 use crate::{Real, Vec2, par, simd};
 
 /// Parameters of `wcsph`.
@@ -419,15 +419,30 @@ impl Wcsph {
                 });
             }
         }
-        par::for_each4(&mut drho, &mut rho, &mut p, inv_rho, |i, d, r, p, inv| {
-            // (a particle with no wall within reach keeps its fluid part)
-            if pairs && self.near_walls[i] {
-                *d = NeighborList::with(|nb| continuity_at(&walls, nb, i, *d, true));
-            }
-            *r = (*r + dt * *d).max(rho_min);
-            *p = material.pressure(*r);
-            *inv = 1.0 / *r;
-        });
+        // in chunks: the walls' parts of the chunk's particles near walls,
+        // then the update of all of them in a loop the compiler vectorises
+        // (the same operations on each particle, in the same order)
+        let size = par::UNEVEN_MAX;
+        par::for_each_chunk4(
+            &mut drho,
+            &mut rho,
+            &mut p,
+            inv_rho,
+            size,
+            |c, ds, rs, ps, invs| {
+                if pairs {
+                    for (k, d) in ds.iter_mut().enumerate() {
+                        // (a particle with no wall within reach keeps its
+                        // fluid part)
+                        let i = c * size + k;
+                        if self.near_walls[i] {
+                            *d = NeighborList::with(|nb| continuity_at(&walls, nb, i, *d, true));
+                        }
+                    }
+                }
+                update_density(material, dt, rho_min, ds, rs, ps, invs);
+            },
+        );
         (fluid.drho, fluid.rho, fluid.p) = (drho, rho, p);
     }
 
@@ -557,6 +572,19 @@ impl Wcsph {
             dt = dt.min(0.5 * cfl * h * h / s.material.nu);
         }
         dt
+    }
+}
+
+simd::multiversion! {
+    /// `ρ ← max(ρ + dt·dρ/dt, ρ_min)`, the Tait EOS and `1/ρ` of a chunk of
+    /// particles (the loop of [`Wcsph::continuity_update`]).
+    fn update_density(material: &Material, dt: Real, rho_min: Real, ds: &[Real], rs: &mut [Real], ps: &mut [Real], invs: &mut [Real]) -> () {
+        let it = ds.iter().zip(rs.iter_mut()).zip(ps.iter_mut()).zip(invs.iter_mut());
+        for (((d, r), p), inv) in it {
+            *r = (*r + dt * *d).max(rho_min);
+            *p = material.pressure(*r);
+            *inv = 1.0 / *r;
+        }
     }
 }
 
