@@ -318,44 +318,6 @@ pub fn for_each2<A: Send, B: Send, F: Fn(usize, &mut A, &mut B) + Sync + Send>(
 /// The largest task of the loops over particles of uneven cost.
 pub const UNEVEN_MAX: usize = 512;
 
-/// Call `f(i, &mut a[i], &mut b[i], &mut c[i], &mut d[i])` for every `i`,
-/// in tasks of at most [`UNEVEN_MAX`] elements (the per-particle wall
-/// terms: costly near the walls, cheap elsewhere).
-#[inline]
-pub fn for_each4<A, B, C, D, F>(a: &mut [A], b: &mut [B], c: &mut [C], d: &mut [D], f: F)
-where
-    A: Send,
-    B: Send,
-    C: Send,
-    D: Send,
-    F: Fn(usize, &mut A, &mut B, &mut C, &mut D) + Sync + Send,
-{
-    assert!(a.len() == b.len() && b.len() == c.len() && c.len() == d.len());
-    #[cfg(feature = "parallel")]
-    {
-        use rayon::prelude::*;
-        a.par_iter_mut()
-            .zip(b.par_iter_mut())
-            .zip(c.par_iter_mut())
-            .zip(d.par_iter_mut())
-            .with_min_len(64)
-            .with_max_len(UNEVEN_MAX)
-            .enumerate()
-            .for_each(|(i, (((w, x), y), z))| f(i, w, x, y, z));
-    }
-    #[cfg(not(feature = "parallel"))]
-    {
-        let it = a
-            .iter_mut()
-            .zip(b.iter_mut())
-            .zip(c.iter_mut())
-            .zip(d.iter_mut());
-        for (i, (((w, x), y), z)) in it.enumerate() {
-            f(i, w, x, y, z);
-        }
-    }
-}
-
 /// `f(c, a_c, b_c, c_c, d_c)` for the chunks `c` of `size` elements of four
 /// arrays of equal length (chunk `c` starts at `c·size`), one task per
 /// chunk.
@@ -400,7 +362,8 @@ pub fn for_each_chunk4<A, B, C, D, F>(
 
 /// Call `(p, q) = f(i, &mut a[i], &mut b[i])` for every `i` and return
 /// the maxima of the `p` and of the `q` (0 when empty): deterministic, as
-/// [`max_of`]. Tasks of at most [`UNEVEN_MAX`] elements, as [`for_each4`].
+/// [`max_of`]. Tasks of at most [`UNEVEN_MAX`] elements (the per-particle
+/// wall terms: costly near the walls, cheap elsewhere).
 #[inline]
 pub fn for_each2_max<A, B, F>(a: &mut [A], b: &mut [B], f: F) -> (f64, f64)
 where
