@@ -50,6 +50,15 @@ pub struct Grid {
     near: Vec<bool>,
 }
 
+/// The cell `floor(f)` clamped to `0..n` of a grid coordinate `f` (in
+/// cells): clamped to the grid, floor(f) is the truncation of f where
+/// f ≥ 0 and 0 elsewhere, so no call to `floor` (not inlined without
+/// SSE4.1). `as` saturates and maps NaN to 0, so this never panics.
+#[inline(always)]
+pub(crate) fn clamp_cell(f: Real, n: usize) -> usize {
+    if f >= 1.0 { (f as usize).min(n - 1) } else { 0 }
+}
+
 /// Points per task of the cells pass of [`Grid::rebuild`].
 const CELL_CHUNK: usize = 2048;
 
@@ -112,12 +121,6 @@ impl Grid {
     fn cell_coords(&self, p: Vec2) -> (usize, usize) {
         let fx = (p.x - self.origin.x) * self.inv_cell.x;
         let fy = (p.y - self.origin.y) * self.inv_cell.y;
-        // Clamped to the grid, floor(f) is the truncation of f where f ≥ 0
-        // and 0 elsewhere: no call to `floor` (not inlined without
-        // SSE4.1). `as` saturates and maps NaN to 0, so this never panics.
-        let clamp_cell = |f: Real, n: usize| {
-            if f >= 1.0 { (f as usize).min(n - 1) } else { 0 }
-        };
         let cx = match self.period_x {
             Some(_) => (fx.floor() as i64).rem_euclid(self.nx as i64) as usize,
             None => clamp_cell(fx, self.nx),

@@ -183,9 +183,7 @@ pub fn cells_of(g: CellGrid, x: &[Vec2], out: &mut [u32]) {
 
 /// The portable path of [`cells_of`].
 fn cells_of_scalar(g: CellGrid, x: &[Vec2], out: &mut [u32]) {
-    let clamp_cell = |f: Real, n: usize| {
-        if f >= 1.0 { (f as usize).min(n - 1) } else { 0 }
-    };
+    use crate::neighbors::clamp_cell;
     for (c, p) in out.iter_mut().zip(x) {
         let cx = clamp_cell((p.x - g.origin.x) * g.inv.x, g.nx);
         let cy = clamp_cell((p.y - g.origin.y) * g.inv.y, g.ny);
