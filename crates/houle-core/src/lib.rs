@@ -20,6 +20,7 @@
 //! The seed's teaching models (`seed-particle`, `seed-spring`, `seed-sph`)
 //! are models like any other; see [`model`].
 
+pub mod bands;
 pub mod domain;
 pub mod edit;
 pub mod fields;

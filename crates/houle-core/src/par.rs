@@ -168,6 +168,19 @@ pub fn keep_busy<R: Send>(f: impl FnOnce() -> R + Send) -> R {
     }
 }
 
+/// The threads the passes run on (1 without the `parallel` feature).
+#[inline]
+pub fn threads() -> usize {
+    #[cfg(feature = "parallel")]
+    {
+        rayon::current_num_threads()
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        1
+    }
+}
+
 /// Run `a` and `b`, in parallel where the feature allows.
 #[inline]
 pub fn join<A: FnOnce() + Send, B: FnOnce() + Send>(a: A, b: B) {

@@ -18,6 +18,50 @@ use crate::neighbors::{Candidates, LIST_CAP, NeighborList};
 use crate::pairs::{BlockPairs, Grad32, SLICE};
 use crate::{Real, Vec2};
 
+/// Ask the CPU to bring `data` into its first-level cache ahead of use (a
+/// hint: no effect on results; nothing on other architectures).
+#[inline(always)]
+pub fn prefetch<T>(data: &[T]) {
+    prefetch_hint::<{ HINT_READ }, T>(data);
+}
+
+/// As [`prefetch`], for data about to be written (owned, so that the
+/// stores do not wait for it).
+#[inline(always)]
+pub fn prefetch_write<T>(data: &mut [T]) {
+    prefetch_hint::<{ HINT_WRITE }, T>(data);
+}
+
+#[cfg(target_arch = "x86_64")]
+const HINT_READ: i32 = std::arch::x86_64::_MM_HINT_T0;
+#[cfg(target_arch = "x86_64")]
+const HINT_WRITE: i32 = std::arch::x86_64::_MM_HINT_ET0;
+#[cfg(not(target_arch = "x86_64"))]
+const HINT_READ: i32 = 0;
+#[cfg(not(target_arch = "x86_64"))]
+const HINT_WRITE: i32 = 1;
+
+#[inline(always)]
+fn prefetch_hint<const HINT: i32, T>(data: &[T]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let (p, bytes) = (data.as_ptr() as *const i8, std::mem::size_of_val(data));
+        let mut off = 0;
+        while off < bytes {
+            // SAFETY: a prefetch reads nothing architecturally and cannot
+            // fault; the address lies inside `data`.
+            unsafe {
+                std::arch::x86_64::_mm_prefetch::<HINT>(p.add(off));
+            }
+            off += 64;
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = data;
+    }
+}
+
 /// Arrays at least this long take the portable paths: the vectorised ones
 /// index with signed 32-bit offsets of up to twice an index.
 const GATHER_LIMIT: usize = 1 << 30;
@@ -244,9 +288,13 @@ pub fn lane_sum(a: [Real; LANES]) -> Real {
     ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]))
 }
 
-/// The fluid arrays a pair loop reads at its neighbours `j`.
+/// The fluid arrays a pair loop reads at its neighbours `j`: element
+/// `j − base` of each.
 #[derive(Clone, Copy)]
 pub struct FluidView<'a> {
+    /// The particle index of the arrays' first element (0 for whole
+    /// arrays; a row band's first particle for a band's slices).
+    pub base: usize,
     /// Velocities (m/s).
     pub v: &'a [Vec2],
     /// Densities (kg/m³).
@@ -263,11 +311,25 @@ pub struct FluidView<'a> {
 }
 
 impl FluidView<'_> {
-    /// Check that every neighbour of the block indexes every array read.
+    /// Check that every neighbour of the block indexes every array read
+    /// (`span`: the block's extreme indices, where [`span`] was taken).
     #[inline(always)]
-    fn check(&self, nb: &NeighborList, with_p: bool, with_grad: bool) {
-        // j < nb.bound for every entry (the list's invariant)
-        let len = nb.bound;
+    fn check(&self, nb: &NeighborList, span: Option<(u32, u32)>, with_p: bool, with_grad: bool) {
+        let len = match span {
+            Some((lo, hi)) => {
+                assert!(
+                    nb.is_empty() || lo as usize >= self.base,
+                    "neighbour {lo} below {}",
+                    self.base
+                );
+                (hi as usize + 1).saturating_sub(self.base)
+            }
+            None => {
+                assert!(self.base == 0, "a view with a base checks the block's span");
+                // j < nb.bound for every entry (the list's invariant)
+                nb.bound
+            }
+        };
         assert!(self.m.len() >= len && self.v.len() >= len);
         assert!(self.rho.len() >= len && self.inv_rho.len() >= len);
         assert!(!with_p || self.p.len() >= len);
@@ -313,8 +375,9 @@ fn continuity_sum(
     c: &ContinuityI,
     mirror: Option<Mirror<'_, Real>>,
 ) -> Real {
-    fl.check(nb, false, c.renormalised);
-    let window = mirror.as_ref().map_or(0, |m| m.check(nb));
+    let span = (fl.base != 0 || mirror.is_some()).then(|| span(nb));
+    fl.check(nb, span, false, c.renormalised);
+    let window = mirror.as_ref().map_or(0, |m| m.check(nb, span));
     #[cfg(target_arch = "x86_64")]
     {
         if avx512() && nb.bound < GATHER_LIMIT && window < GATHER_LIMIT {
@@ -367,16 +430,17 @@ fn continuity_term(
     k: usize,
 ) -> (usize, Real, Real, Real, Real) {
     let j = nb.j[k] as usize;
+    let jl = j - fl.base;
     let (fw, dx, dy) = (nb.f[k], nb.dx[k], nb.dy[k]);
-    let vj = fl.v[j];
+    let vj = fl.v[jl];
     let vr = (c.vi.x - vj.x) * dx + (c.vi.y - vj.y) * dy;
-    let mut rho_ij = (c.rhoi - fl.rho[j]) - (c.gh.x * dx + c.gh.y * dy);
+    let mut rho_ij = (c.rhoi - fl.rho[jl]) - (c.gh.x * dx + c.gh.y * dy);
     if c.renormalised {
         // ψ_ij/2 = ρ_i − ρ_j − ½(∇ρ_i^L + ∇ρ_j^L)·x_ij
-        let g = c.grad_i + fl.grad_rho[j];
+        let g = c.grad_i + fl.grad_rho[jl];
         rho_ij -= 0.5 * (g.x * dx + g.y * dy);
     }
-    (j, fl.m[j], fw * vr, c.delta2 * rho_ij * fw, fl.inv_rho[j])
+    (j, fl.m[jl], fw * vr, c.delta2 * rho_ij * fw, fl.inv_rho[jl])
 }
 
 /// Add the zeros the vectorised loops add in the unused lanes of the last
@@ -427,8 +491,9 @@ fn momentum_sum(
     c: &MomentumI,
     mirror: Option<Mirror<'_, Vec2>>,
 ) -> Vec2 {
-    fl.check(nb, true, false);
-    let window = mirror.as_ref().map_or(0, |m| m.check(nb));
+    let span = (fl.base != 0 || mirror.is_some()).then(|| span(nb));
+    fl.check(nb, span, true, false);
+    let window = mirror.as_ref().map_or(0, |m| m.check(nb, span));
     #[cfg(target_arch = "x86_64")]
     {
         if avx512() && nb.bound < GATHER_LIMIT && window < GATHER_LIMIT {
@@ -486,17 +551,18 @@ fn momentum_term(
     k: usize,
 ) -> (usize, Real, Real, Real) {
     let j = nb.j[k] as usize;
+    let jl = j - fl.base;
     let (fw, dx, dy, r2) = (nb.f[k], nb.dx[k], nb.dy[k], nb.r2[k]);
-    let (inv_j, rhoj, vj) = (fl.inv_rho[j], fl.rho[j], fl.v[j]);
+    let (inv_j, rhoj, vj) = (fl.inv_rho[jl], fl.rho[jl], fl.v[jl]);
     let (vx, vy) = (c.vi.x - vj.x, c.vi.y - vj.y);
     let vr = vx * dx + vy * dy;
     // Π_ij = −α c0 μ_ij/ρ̄_ij, μ_ij = h v_ij·x_ij/(r² + η²), for
     // approaching pairs only (min(vr, 0): no branch)
     let pi_ij = c.alpha_c0_h * vr.min(0.0) * 2.0 / ((r2 + c.eta2) * (c.rhoi + rhoj));
-    let sc = ((c.pi + fl.p[j]) * (c.inv_i * inv_j) - pi_ij) * fw;
+    let sc = ((c.pi + fl.p[jl]) * (c.inv_i * inv_j) - pi_ij) * fw;
     // laminar: (ρ_i + ρ_j)/(ρ_i ρ_j) = 1/ρ_i + 1/ρ_j, x_ij·∇W_ij = r² f
     let lam = c.nu * (c.inv_i + inv_j) * (r2 * fw) / (r2 + c.eta2_nu);
-    (j, fl.m[j], lam * vx - sc * dx, lam * vy - sc * dy)
+    (j, fl.m[jl], lam * vx - sc * dx, lam * vy - sc * dy)
 }
 
 /// What the pair-once loops know of particle `i` besides the rest of
@@ -518,18 +584,23 @@ struct Mirror<'a, T> {
     base: usize,
 }
 
+/// The extreme indices of a block (`(u32::MAX, 0)` when empty), in a
+/// loop without branches.
+#[inline(always)]
+fn span(nb: &NeighborList) -> (u32, u32) {
+    nb.js()
+        .iter()
+        .fold((u32::MAX, 0u32), |(lo, hi), &j| (lo.min(j), hi.max(j)))
+}
+
 impl<T> Mirror<'_, T> {
     /// Check that every neighbour `j` of the block lies in
-    /// `base..base + out.len()` (the rows a pair-once call may write);
-    /// returns `out.len()`.
+    /// `base..base + out.len()` (the rows a pair-once call may write;
+    /// `span` from [`span`]); returns `out.len()`.
     #[inline(always)]
-    fn check(&self, nb: &NeighborList) -> usize {
+    fn check(&self, nb: &NeighborList, span: Option<(u32, u32)>) -> usize {
         let (base, len) = (self.base, self.out.len());
-        // the extreme indices, in a loop without branches
-        let (lo, hi) = nb
-            .js()
-            .iter()
-            .fold((u32::MAX, 0u32), |(lo, hi), &j| (lo.min(j), hi.max(j)));
+        let (lo, hi) = span.expect("a mirror checks the block's span");
         assert!(
             nb.is_empty() || (lo as usize >= base && (hi as usize) < base + len),
             "neighbours {lo}..={hi} outside {base}..{}",
@@ -861,6 +932,7 @@ mod x86 {
 
     /// The broadcast per-particle constants of the continuity terms.
     struct ContinuityV {
+        base: __m256i,
         vix: __m512d,
         viy: __m512d,
         rhoi: __m512d,
@@ -873,9 +945,10 @@ mod x86 {
 
     #[target_feature(enable = "avx512f")]
     #[inline]
-    fn continuity_v(c: &ContinuityI) -> ContinuityV {
+    fn continuity_v(c: &ContinuityI, base: usize) -> ContinuityV {
         let set = _mm512_set1_pd;
         ContinuityV {
+            base: _mm256_set1_epi32(base as i32),
             vix: set(c.vi.x),
             viy: set(c.vi.y),
             rhoi: set(c.rhoi),
@@ -909,7 +982,9 @@ mod x86 {
         // contract), and v and grad hold 2 f64 per index.
         unsafe {
             let (idx, mask) = lanes_at(nb, k0);
-            let idx2 = _mm256_slli_epi32::<1>(idx);
+            // the arrays' elements j − base
+            let jl = _mm256_sub_epi32(idx, cv.base);
+            let idx2 = _mm256_slli_epi32::<1>(jl);
             let (fw, dx, dy) = (load(&nb.f, k0), load(&nb.dx, k0), load(&nb.dy, k0));
             let vjx = gather(v, idx2, mask);
             let vjy = gather(v.add(1), idx2, mask);
@@ -918,7 +993,7 @@ mod x86 {
                 _mm512_mul_pd(_mm512_sub_pd(cv.viy, vjy), dy),
             );
             let mut rho_ij = _mm512_sub_pd(
-                _mm512_sub_pd(cv.rhoi, gather(fl.rho.as_ptr(), idx, mask)),
+                _mm512_sub_pd(cv.rhoi, gather(fl.rho.as_ptr(), jl, mask)),
                 _mm512_add_pd(_mm512_mul_pd(cv.ghx, dx), _mm512_mul_pd(cv.ghy, dy)),
             );
             if c.renormalised {
@@ -927,10 +1002,10 @@ mod x86 {
                 let gr = _mm512_add_pd(_mm512_mul_pd(gx, dx), _mm512_mul_pd(gy, dy));
                 rho_ij = _mm512_sub_pd(rho_ij, _mm512_mul_pd(_mm512_set1_pd(0.5), gr));
             }
-            let mj = gather(fl.m.as_ptr(), idx, mask);
+            let mj = gather(fl.m.as_ptr(), jl, mask);
             let a = _mm512_mul_pd(fw, vr);
             let b = _mm512_mul_pd(_mm512_mul_pd(cv.delta2, rho_ij), fw);
-            let inv_j = gather(fl.inv_rho.as_ptr(), idx, mask);
+            let inv_j = gather(fl.inv_rho.as_ptr(), jl, mask);
             (idx, mask, [mj, a, b, inv_j])
         }
     }
@@ -951,7 +1026,7 @@ mod x86 {
         c: &ContinuityI,
         mirror: Option<Mirror<'_, Real>>,
     ) -> Real {
-        let cv = continuity_v(c);
+        let cv = continuity_v(c, fl.base);
         let mirror = mirror.map(|m| {
             let set = _mm512_set1_pd;
             let shift = _mm256_set1_epi32(m.base as i32);
@@ -980,6 +1055,7 @@ mod x86 {
 
     /// The broadcast per-particle constants of the momentum terms.
     struct MomentumV {
+        base: __m256i,
         vix: __m512d,
         viy: __m512d,
         rhoi: __m512d,
@@ -993,9 +1069,10 @@ mod x86 {
 
     #[target_feature(enable = "avx512f")]
     #[inline]
-    fn momentum_v(c: &MomentumI) -> MomentumV {
+    fn momentum_v(c: &MomentumI, base: usize) -> MomentumV {
         let set = _mm512_set1_pd;
         MomentumV {
+            base: _mm256_set1_epi32(base as i32),
             vix: set(c.vi.x),
             viy: set(c.vi.y),
             rhoi: set(c.rhoi),
@@ -1026,16 +1103,18 @@ mod x86 {
         // SAFETY: as in continuity_terms.
         unsafe {
             let (idx, mask) = lanes_at(nb, k0);
-            let idx2 = _mm256_slli_epi32::<1>(idx);
+            // the arrays' elements j − base
+            let jl = _mm256_sub_epi32(idx, cv.base);
+            let idx2 = _mm256_slli_epi32::<1>(jl);
             let (fw, dx, dy, r2) = (
                 load(&nb.f, k0),
                 load(&nb.dx, k0),
                 load(&nb.dy, k0),
                 load(&nb.r2, k0),
             );
-            let inv_j = gather(fl.inv_rho.as_ptr(), idx, mask);
-            let rhoj = gather(fl.rho.as_ptr(), idx, mask);
-            let pj = gather(fl.p.as_ptr(), idx, mask);
+            let inv_j = gather(fl.inv_rho.as_ptr(), jl, mask);
+            let rhoj = gather(fl.rho.as_ptr(), jl, mask);
+            let pj = gather(fl.p.as_ptr(), jl, mask);
             let vx = _mm512_sub_pd(cv.vix, gather(v, idx2, mask));
             let vy = _mm512_sub_pd(cv.viy, gather(v.add(1), idx2, mask));
             let vr = _mm512_add_pd(_mm512_mul_pd(vx, dx), _mm512_mul_pd(vy, dy));
@@ -1063,7 +1142,7 @@ mod x86 {
             );
             let tx = _mm512_sub_pd(_mm512_mul_pd(lam, vx), _mm512_mul_pd(sc, dx));
             let ty = _mm512_sub_pd(_mm512_mul_pd(lam, vy), _mm512_mul_pd(sc, dy));
-            (idx, mask, [gather(fl.m.as_ptr(), idx, mask), tx, ty])
+            (idx, mask, [gather(fl.m.as_ptr(), jl, mask), tx, ty])
         }
     }
 
@@ -1079,7 +1158,7 @@ mod x86 {
         c: &MomentumI,
         mirror: Option<Mirror<'_, Vec2>>,
     ) -> Vec2 {
-        let cv = momentum_v(c);
+        let cv = momentum_v(c, fl.base);
         let mirror = mirror.map(|m| {
             let shift = _mm256_set1_epi32(m.base as i32);
             (
@@ -1761,6 +1840,7 @@ mod tests {
             let (nb, a, v) = block(n, len, seed);
             let grad: Vec<Vec2> = a[4].iter().map(|&g| Vec2::new(g - 1000.0, 1000.0 - g)).collect();
             let fl = FluidView {
+                base: 0,
                 v: &v, rho: &a[0], p: &a[1], m: &a[2], inv_rho: &a[3], grad_rho: &grad,
             };
             let ci = ContinuityI {

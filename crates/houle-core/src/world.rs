@@ -138,6 +138,15 @@ impl Lap {
         *into += (now - self.0).as_secs_f64();
         self.0 = now;
     }
+    /// The time since the last lap, `frac` of it into `a` and the rest
+    /// into `b` (a pass that does two stages' work at once).
+    pub(crate) fn lap_split(&mut self, a: &mut f64, b: &mut f64, frac: f64) {
+        let now = Instant::now();
+        let t = (now - self.0).as_secs_f64();
+        *a += t * frac;
+        *b += t * (1.0 - frac);
+        self.0 = now;
+    }
 }
 
 /// Particles removed through openings.

@@ -72,6 +72,8 @@ use crate::particles::Boundary;
 use crate::world::{Lap, Material, State};
 use crate::{Real, Vec2, par, simd};
 
+mod sweep;
+
 /// Parameters of `wcsph`.
 pub static PARAMS: [ParamDecl; 8] = [
     ParamDecl::choice(
@@ -194,6 +196,12 @@ pub struct Wcsph {
     /// allows ([`Grid::forward_ready`]); off only in the tests that compare
     /// it with the per-particle sums.
     pairs_once: bool,
+    /// Where the fused sweep cuts the rows into bands.
+    balance: sweep::Balance,
+    /// The tests' choice of the fused sweep: `Some(n)`, always, with about
+    /// `n` bands; `Some(0)`, never. `None` (the default): where
+    /// [`sweep::worth_it`], one band a thread.
+    sweep_bands: Option<usize>,
 }
 
 impl Wcsph {
@@ -207,6 +215,8 @@ impl Wcsph {
             near_walls: Vec::new(),
             dt_next: 0.0,
             pairs_once: true,
+            balance: Default::default(),
+            sweep_bands: None,
         }
     }
 
@@ -390,6 +400,7 @@ impl Wcsph {
             hydro: c.hydro.map(|g| g * (c.rho0 / (c.c0 * c.c0))),
             body: Vec2::ZERO,
             x: &fluid.x,
+            base: 0,
             v: &fluid.v,
             rho: &[],
             p: &[],
@@ -411,7 +422,7 @@ impl Wcsph {
             };
             if pairs {
                 pairs_rows(grid, &mut drho, |r, nb, fc, out| {
-                    continuity_row(&all, nb, fc, r, out)
+                    continuity_row(&all, nb, fc, r, out, None)
                 });
             } else {
                 par::fill(&mut drho, |i| {
@@ -457,6 +468,7 @@ impl Wcsph {
         t: Real,
         inv_rho: &[Real],
         kick: Option<Real>,
+        fluid_done: bool,
     ) -> (Real, Real) {
         let c = self.coeffs(s, t);
         let body = s.forcing.total(t);
@@ -477,6 +489,7 @@ impl Wcsph {
             hydro: None,
             body,
             x: &fluid.x,
+            base: 0,
             v: &[],
             rho: &fluid.rho,
             p: &fluid.p,
@@ -490,7 +503,9 @@ impl Wcsph {
         };
         {
             let all = PassCtx { v: &v, ..walls };
-            if pairs {
+            if fluid_done {
+                // the fluid pairs' part is in `a` already (the fused sweep)
+            } else if pairs {
                 pairs_rows(grid, &mut a, |r, nb, fc, out| {
                     momentum_row(&all, nb, fc, r, out)
                 });
@@ -550,10 +565,30 @@ impl Wcsph {
         if self.pairs_once && s.grid.forward_ready() {
             s.grid.may_find_sorted(&s.bgrid, &mut self.near_walls);
         }
-        self.continuity_update(s, t, dt, rho_min, &mut inv_rho, &self.grad_rho);
-        self.wall_pass(s, t);
-        lap.lap(&mut s.timers.density);
-        let maxima = self.momentum_kick(s, t, &inv_rho, kick);
+        let fused = self.pairs_once
+            && match self.sweep_bands {
+                None => sweep::worth_it(s),
+                Some(n) => n > 0 && sweep::applies(s),
+            };
+        if fused {
+            // continuity, density update and the momentum pairs in one sweep
+            let mut bal = std::mem::take(&mut self.balance);
+            bal.want = self.sweep_bands.unwrap_or(par::threads());
+            let (tc, tm) = self.sweep(s, t, dt, rho_min, &mut inv_rho, &mut bal);
+            self.balance = bal;
+            lap.lap_split(
+                &mut s.timers.density,
+                &mut s.timers.forces,
+                tc / (tc + tm).max(1e-30),
+            );
+            self.wall_pass(s, t);
+            lap.lap(&mut s.timers.density);
+        } else {
+            self.continuity_update(s, t, dt, rho_min, &mut inv_rho, &self.grad_rho);
+            self.wall_pass(s, t);
+            lap.lap(&mut s.timers.density);
+        }
+        let maxima = self.momentum_kick(s, t, &inv_rho, kick, fused);
         self.inv_rho = inv_rho;
         lap.lap(&mut s.timers.forces);
         maxima
@@ -626,6 +661,10 @@ struct PassCtx<'a> {
     /// Body force per unit mass (momentum pass).
     body: Vec2,
     x: &'a [Vec2],
+    /// The particle index of the first element of `v`, `rho`, `p`, `m`,
+    /// `inv_rho` and `grad_rho` (0 but in a band of the fused sweep); `x`
+    /// is whole.
+    base: usize,
     v: &'a [Vec2],
     rho: &'a [Real],
     p: &'a [Real],
@@ -645,6 +684,7 @@ impl PassCtx<'_> {
     fn continuity_i(&self, i: usize) -> (simd::FluidView<'_>, simd::ContinuityI) {
         let (c, grad_rho) = (&self.c, self.grad_rho);
         let fl = simd::FluidView {
+            base: self.base,
             v: self.v,
             rho: self.rho,
             p: &[],
@@ -652,14 +692,15 @@ impl PassCtx<'_> {
             inv_rho: self.inv_rho,
             grad_rho,
         };
+        let il = i - self.base;
         let ci = simd::ContinuityI {
-            vi: self.v[i],
-            rhoi: self.rho[i],
+            vi: self.v[il],
+            rhoi: self.rho[il],
             gh: self.hydro.unwrap_or(Vec2::ZERO),
             delta2: c.delta_hc * 2.0,
             renormalised: c.renormalised,
             grad_i: if c.renormalised {
-                grad_rho[i]
+                grad_rho[il]
             } else {
                 Vec2::ZERO
             },
@@ -678,6 +719,7 @@ impl PassCtx<'_> {
     fn momentum_i(&self, i: usize) -> (simd::FluidView<'_>, simd::MomentumI) {
         let c = &self.c;
         let fl = simd::FluidView {
+            base: self.base,
             v: self.v,
             rho: self.rho,
             p: self.p,
@@ -685,11 +727,12 @@ impl PassCtx<'_> {
             inv_rho: self.inv_rho,
             grad_rho: &[],
         };
+        let il = i - self.base;
         let mi = simd::MomentumI {
-            vi: self.v[i],
-            rhoi: self.rho[i],
-            pi: self.p[i],
-            inv_i: self.inv_rho[i],
+            vi: self.v[il],
+            rhoi: self.rho[il],
+            pi: self.p[il],
+            inv_i: self.inv_rho[il],
             alpha_c0_h: c.alpha * c.c0 * c.h,
             eta2: c.eta2,
             nu: c.nu,
@@ -706,7 +749,8 @@ simd::multiversion! {
     /// first particle): see [`simd::continuity_pairs`]. An even row (the
     /// first phase of [`par::rows_two_phase`], which hands every element
     /// to exactly one such call) zeroes `out` first.
-    fn continuity_row(ctx: &PassCtx<'_>, nb: &mut NeighborList, fc: &mut ForwardCell, row: usize, out: &mut [Real]) -> () {
+    fn continuity_row(ctx: &PassCtx<'_>, nb: &mut NeighborList, fc: &mut ForwardCell, row: usize, out: &mut [Real], keep: Option<&mut sweep::RowLists>) -> () {
+        let mut keep = keep;
         let (grid, c) = (ctx.grid, &ctx.c);
         let base = grid.row_start(row);
         if row.is_multiple_of(2) {
@@ -715,11 +759,14 @@ simd::multiversion! {
         }
         for i in base..grid.row_start(row + 1) {
             let (fl, ci) = ctx.continuity_i(i);
-            let pi = simd::PairI { mi: ctx.m[i], inv_i: ctx.inv_rho[i] };
+            let pi = simd::PairI { mi: ctx.m[i - ctx.base], inv_i: ctx.inv_rho[i - ctx.base] };
             let own = grid.fold_forward_cached(i, ctx.x, fc, nb, 0.0, |d, nb| {
                 // whole vectors (the lists have room past the last entry)
                 let n8 = nb.len.div_ceil(8) * 8;
                 c.k.grad_factors_lanes(&nb.r2[..n8], &mut nb.f[..n8]);
+                if let Some(k) = keep.as_deref_mut() {
+                    k.push(i, nb);
+                }
                 d + simd::continuity_pairs(nb, &fl, &ci, &pi, out, base)
             });
             out[i - base] += own;
@@ -740,7 +787,7 @@ simd::multiversion! {
         }
         for i in base..grid.row_start(row + 1) {
             let (fl, mi) = ctx.momentum_i(i);
-            let pi = simd::PairI { mi: ctx.m[i], inv_i: ctx.inv_rho[i] };
+            let pi = simd::PairI { mi: ctx.m[i - ctx.base], inv_i: ctx.inv_rho[i - ctx.base] };
             let own = grid.fold_forward_cached(i, ctx.x, fc, nb, Vec2::ZERO, |a, nb| {
                 let n8 = nb.len.div_ceil(8) * 8;
                 c.k.grad_factors_lanes(&nb.r2[..n8], &mut nb.f[..n8]);
@@ -1036,6 +1083,55 @@ mod tests {
                     (v1[i] - v0[i]).length() <= 5e-5 * 1e-12 * amax + 1e-15,
                     "{diffusion} v {i}"
                 );
+            }
+        }
+    }
+
+    /// The fused sweep (continuity, density update and momentum pairs over
+    /// bands of cell rows, the momentum calls on the lists the continuity
+    /// calls kept) gives the two passes' simulation bit for bit, whatever
+    /// the bands and threads: a tall block of fluid on a floor, with
+    /// stirred velocities and laminar viscosity, 15 steps.
+    #[test]
+    fn sweep_matches_the_two_passes() {
+        for diffusion in ["fourtakas2019", "antuono2010"] {
+            let run = |threads: usize, bands: usize| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                pool.install(|| {
+                    let mut s = crate::testing::block_on_floor((20, 120), (30, 2), 0.6, 3.0, 0.02);
+                    s.material.nu = 1e-3;
+                    for (i, v) in s.fluid.v.iter_mut().enumerate() {
+                        let t = i as Real;
+                        *v = Vec2::new((t * 0.13).sin(), (t * 0.71).cos()) * 0.3;
+                    }
+                    let mut params = ParamSet::new(&PARAMS);
+                    params.set_choice("diffusion", diffusion).unwrap();
+                    let mut m = Wcsph::new(params);
+                    m.sweep_bands = Some(bands);
+                    for _ in 0..15 {
+                        let dt = m.step(&mut s, 1.0);
+                        s.time += dt;
+                    }
+                    let f = &s.fluid;
+                    let bits = |a: &[Vec2]| {
+                        a.iter()
+                            .flat_map(|p| [p.x.to_bits(), p.y.to_bits()])
+                            .collect::<Vec<_>>()
+                    };
+                    let scalars = |a: &[Real]| a.iter().map(|r| r.to_bits()).collect::<Vec<_>>();
+                    let out = (bits(&f.x), bits(&f.v), scalars(&f.rho), scalars(&f.p));
+                    (out, m.balance.most_bands)
+                })
+            };
+            let (want, _) = run(1, 0);
+            for (threads, bands) in [(1, 1), (1, 4), (2, 2), (2, 5)] {
+                let (got, most) = run(threads, bands);
+                // (the block's 40 rows of cells hold that many bands)
+                assert_eq!(most, bands, "{diffusion}: {bands} bands");
+                assert!(got == want, "{diffusion}: {threads} threads, {bands} bands");
             }
         }
     }

@@ -1,0 +1,599 @@
+//! The pair-once continuity pass, the density update and the pair-once
+//! momentum pass in one sweep over bands of cell rows ([`crate::bands`]):
+//! the momentum call of a row takes the neighbour lists (and kernel
+//! gradient factors) its continuity call sifted a few rows earlier
+//! instead of sifting them again. The calls, and so every sum, are those
+//! of the two passes apart, in the same order: the results are the same
+//! byte for byte.
+
+use super::{PassCtx, Wcsph, continuity_at, continuity_row, momentum_row, update_density};
+use crate::bands::{self, Op};
+use crate::neighbors::{ForwardCell, NeighborList};
+use crate::world::State;
+use crate::{Real, Vec2, par, simd};
+use std::cell::RefCell;
+use std::time::Instant;
+
+/// The neighbour blocks of one row's particles as its continuity call
+/// sifted them (indices, `x_ij` and ∂W/∂r / r; r² is recomputed, the same
+/// operations as the sift's), for its momentum call. Each block is one
+/// run of groups of 8 entries: per group the x components, the y
+/// components, the factors and the indices (two to an f64's bits), so
+/// that the momentum call reads one stream.
+#[derive(Default)]
+pub(super) struct RowLists {
+    /// The row, or `usize::MAX` when the slot holds none.
+    row: usize,
+    /// Particle and entry count of each block, in call order.
+    blocks: Vec<(usize, usize)>,
+    /// Groups in use.
+    used: usize,
+    /// The groups: 8 dx, 8 dy, 8 f, then the 8 indices.
+    groups: Vec<Group>,
+}
+
+/// 8 entries of a block.
+#[derive(Clone, Copy, Default)]
+struct Group {
+    dx: [Real; 8],
+    dy: [Real; 8],
+    f: [Real; 8],
+    j: [u32; 8],
+}
+
+impl RowLists {
+    fn start(&mut self, row: usize) {
+        self.row = row;
+        self.blocks.clear();
+        self.used = 0;
+    }
+
+    /// Keep particle `i`'s block `nb` (its factors in `nb.f`).
+    #[inline(always)]
+    pub(super) fn push(&mut self, i: usize, nb: &NeighborList) {
+        let (n, at) = (nb.len, self.used);
+        let g = n.div_ceil(8);
+        if self.groups.len() < at + g {
+            // grow (kept from step to step: no allocation once warm), by
+            // a row's worth at most
+            self.groups.reserve_exact(at + g + 64 - self.groups.len());
+            self.groups.resize(at + g + 64, Group::default());
+        }
+        self.blocks.push((i, n));
+        // the groups a few particles ahead, owned before they are written
+        let ahead = (at + PREFETCH_GROUPS).min(self.groups.len());
+        let end = (ahead + 2).min(self.groups.len());
+        simd::prefetch_write(&mut self.groups[ahead..end]);
+        for (k, dst) in self.groups[at..at + g].iter_mut().enumerate() {
+            let e = 8 * k;
+            dst.dx.copy_from_slice(&nb.dx[e..e + 8]);
+            dst.dy.copy_from_slice(&nb.dy[e..e + 8]);
+            dst.f.copy_from_slice(&nb.f[e..e + 8]);
+            dst.j.copy_from_slice(&nb.j[e..e + 8]);
+        }
+        self.used = at + g;
+    }
+
+    /// The block of `n` entries from group `at` into `nb`, for points of
+    /// length `bound` (the entries past `n`, up to the group of 8, are
+    /// whatever the sift left there: the pair loops mask them out).
+    /// Returns the next block's group.
+    #[inline(always)]
+    fn load(&self, at: usize, n: usize, bound: usize, nb: &mut NeighborList) -> usize {
+        nb.len = n;
+        nb.bound = bound;
+        let g = n.div_ceil(8);
+        for (k, src) in self.groups[at..at + g].iter().enumerate() {
+            let e = 8 * k;
+            nb.dx[e..e + 8].copy_from_slice(&src.dx);
+            nb.dy[e..e + 8].copy_from_slice(&src.dy);
+            nb.f[e..e + 8].copy_from_slice(&src.f);
+            nb.j[e..e + 8].copy_from_slice(&src.j);
+            // as the sift: dx·dx + dy·dy (no FMA)
+            for l in e..e + 8 {
+                nb.r2[l] = nb.dx[l] * nb.dx[l] + nb.dy[l] * nb.dy[l];
+            }
+        }
+        at + g
+    }
+
+    /// Heap bytes per kept entry (a block's groups padded to 8 entries:
+    /// about 12 entries in 16 at h = 1.5·dx).
+    const ENTRY_BYTES: usize = std::mem::size_of::<Group>() / 8;
+}
+
+/// How far ahead (in groups of 8 entries, about 2 a particle) the
+/// momentum call prefetches the kept lists.
+const PREFETCH_GROUPS: usize = 8;
+
+thread_local! {
+    /// Each thread's ring of 4 rows' lists (slot `row % 4`: a band holds
+    /// at most 4 rows' lists at once, tested in [`crate::bands`]).
+    static RING: RefCell<[RowLists; 4]> = RefCell::new(Default::default());
+}
+
+/// Kept entries per particle assumed by [`worth_it`]: the forward half of
+/// about 28 neighbours at h = 1.5·dx, in two groups of 8.
+const ENTRIES_PER_PARTICLE: usize = 16;
+
+/// The kept lists may cost at most this many bytes per fluid particle.
+const LIST_BYTES_PER_PARTICLE: usize = 32;
+
+/// Whether the sweep applies (the pairs once, on a sorted grid without a
+/// periodic wrap) and its kept lists stay small: each thread keeps 4
+/// rows' lists, which for a small problem (few, long rows) would cost more
+/// memory than the sifting they save is worth.
+pub(super) fn worth_it(s: &State) -> bool {
+    let g = &s.grid;
+    if !applies(s) || g.rows() < 2 * bands::MIN_BAND {
+        return false;
+    }
+    let widest = (0..g.rows())
+        .map(|r| g.row_start(r + 1) - g.row_start(r))
+        .max()
+        .unwrap_or(0);
+    let kept = par::threads() * 4 * widest * ENTRIES_PER_PARTICLE * RowLists::ENTRY_BYTES;
+    kept <= LIST_BYTES_PER_PARTICLE * s.fluid.len()
+}
+
+/// Whether the sweep can run: the pairs once need a sorted grid without a
+/// periodic wrap.
+pub(super) fn applies(s: &State) -> bool {
+    s.grid.forward_ready()
+}
+
+/// The arrays a band or a seam writes: the particles of its rows, from
+/// particle `base`.
+struct Rows<'a> {
+    base: usize,
+    drho: &'a mut [Real],
+    rho: &'a mut [Real],
+    p: &'a mut [Real],
+    inv_rho: &'a mut [Real],
+    a: &'a mut [Vec2],
+}
+
+impl<'a> Rows<'a> {
+    /// The same rows, borrowed again.
+    fn reborrow(&mut self) -> Rows<'_> {
+        Rows {
+            base: self.base,
+            drho: &mut *self.drho,
+            rho: &mut *self.rho,
+            p: &mut *self.p,
+            inv_rho: &mut *self.inv_rho,
+            a: &mut *self.a,
+        }
+    }
+
+    /// Split at particle `at` (global index).
+    fn split(self, at: usize) -> (Rows<'a>, Rows<'a>) {
+        let k = at - self.base;
+        let (d0, d1) = self.drho.split_at_mut(k);
+        let (r0, r1) = self.rho.split_at_mut(k);
+        let (p0, p1) = self.p.split_at_mut(k);
+        let (i0, i1) = self.inv_rho.split_at_mut(k);
+        let (a0, a1) = self.a.split_at_mut(k);
+        (
+            Rows {
+                base: self.base,
+                drho: d0,
+                rho: r0,
+                p: p0,
+                inv_rho: i0,
+                a: a0,
+            },
+            Rows {
+                base: at,
+                drho: d1,
+                rho: r1,
+                p: p1,
+                inv_rho: i1,
+                a: a1,
+            },
+        )
+    }
+}
+
+/// What every band reads.
+struct Shared<'a> {
+    /// The walls' part of the continuity pass (no fluid density).
+    walls: PassCtx<'a>,
+    /// The coefficients and arrays of the passes (the fluid density,
+    /// pressure and 1/ρ come from the band's [`Rows`]).
+    all: PassCtx<'a>,
+    near_walls: &'a [bool],
+    material: &'a crate::world::Material,
+    dt: Real,
+    rho_min: Real,
+    rows: usize,
+}
+
+impl Shared<'_> {
+    /// Run `op` on `w` (the rows `op` touches lie in it); `keep`: whether
+    /// a continuity call keeps its lists (its momentum call takes them).
+    /// Returns the seconds spent, and whether on the density side.
+    fn run(&self, op: Op, w: &mut Rows<'_>, keep: bool, cached: bool) -> (f64, bool) {
+        let t0 = Instant::now();
+        let grid = self.all.grid;
+        let window = |r: usize| {
+            (
+                grid.row_start(r) - w.base,
+                grid.row_start((r + 2).min(self.rows)) - w.base,
+            )
+        };
+        let n = w.rho.len();
+        let base = w.base;
+        let density = !matches!(op, Op::Momentum(_));
+        match op {
+            Op::Continuity(r) => {
+                let (s, e) = window(r);
+                let ctx = PassCtx {
+                    base,
+                    v: &self.all.v[base..base + n],
+                    rho: w.rho,
+                    p: &[],
+                    m: &self.all.m[base..base + n],
+                    inv_rho: w.inv_rho,
+                    grad_rho: if self.all.grad_rho.is_empty() {
+                        &[]
+                    } else {
+                        &self.all.grad_rho[base..base + n]
+                    },
+                    ..self.all
+                };
+                let out = &mut w.drho[s..e];
+                NeighborList::with(|nb| {
+                    ForwardCell::with(|fc| {
+                        if keep {
+                            RING.with(|ring| {
+                                let slot = &mut ring.borrow_mut()[r % 4];
+                                slot.start(r);
+                                continuity_row(&ctx, nb, fc, r, out, Some(slot));
+                            });
+                        } else {
+                            continuity_row(&ctx, nb, fc, r, out, None);
+                        }
+                    })
+                });
+            }
+            Op::Update(q) => {
+                let (s, e) = (grid.row_start(q) - base, grid.row_start(q + 1) - base);
+                for k in s..e {
+                    // (a particle with no wall within reach keeps its
+                    // fluid part)
+                    let i = base + k;
+                    if self.near_walls[i] {
+                        let d = w.drho[k];
+                        w.drho[k] =
+                            NeighborList::with(|nb| continuity_at(&self.walls, nb, i, d, true));
+                    }
+                }
+                update_density(
+                    self.material,
+                    self.dt,
+                    self.rho_min,
+                    &w.drho[s..e],
+                    &mut w.rho[s..e],
+                    &mut w.p[s..e],
+                    &mut w.inv_rho[s..e],
+                );
+            }
+            Op::Momentum(r) => {
+                let (s, e) = window(r);
+                let ctx = PassCtx {
+                    base,
+                    v: &self.all.v[base..base + n],
+                    rho: w.rho,
+                    p: w.p,
+                    m: &self.all.m[base..base + n],
+                    inv_rho: w.inv_rho,
+                    grad_rho: &[],
+                    ..self.all
+                };
+                let out = &mut w.a[s..e];
+                NeighborList::with(|nb| {
+                    if cached {
+                        RING.with(|ring| {
+                            let ring = ring.borrow();
+                            let slot = &ring[r % 4];
+                            assert_eq!(slot.row, r, "row {r}'s lists were not kept");
+                            momentum_row_kept(&ctx, nb, slot, r, out);
+                        });
+                    } else {
+                        ForwardCell::with(|fc| momentum_row(&ctx, nb, fc, r, out));
+                    }
+                });
+            }
+        }
+        (t0.elapsed().as_secs_f64(), density)
+    }
+
+    /// Band `[a, b)`: its operations, the lists of the rows whose
+    /// momentum call it runs kept. Returns the density and force seconds.
+    fn band(&self, a: usize, b: usize, w: &mut Rows<'_>) -> (f64, f64) {
+        let rows = self.rows;
+        // the momentum calls that wait for the seams
+        let kept = bands::band_momentum(a, b, rows);
+        let in_band = |r: usize| kept.contains(&r);
+        let mut t = (0.0, 0.0);
+        bands::band_ops(a, b, rows, |op| {
+            let (keep, cached) = match op {
+                Op::Continuity(r) => (in_band(r), false),
+                Op::Momentum(r) => (false, in_band(r)),
+                Op::Update(_) => (false, false),
+            };
+            let (dt, density) = self.run(op, w, keep, cached);
+            if density {
+                t.0 += dt;
+            } else {
+                t.1 += dt;
+            }
+        });
+        t
+    }
+
+    /// The bands between `bounds[0]` and `bounds[last]` (the rows of `w`),
+    /// in parallel; each band's wall time into `times`.
+    fn bands(&self, bounds: &[usize], times: &mut [f64], w: Rows<'_>) -> (f64, f64) {
+        if bounds.len() == 2 {
+            let mut w = w;
+            let t0 = Instant::now();
+            let r = self.band(bounds[0], bounds[1], &mut w);
+            times[0] = t0.elapsed().as_secs_f64();
+            return r;
+        }
+        let mid = bounds.len() / 2;
+        let (lo, hi) = w.split(self.all.grid.row_start(bounds[mid]));
+        let (t_lo, t_hi) = times.split_at_mut(mid);
+        let (mut x, mut y) = ((0.0, 0.0), (0.0, 0.0));
+        par::join(
+            || x = self.bands(&bounds[..=mid], t_lo, lo),
+            || y = self.bands(&bounds[mid..], t_hi, hi),
+        );
+        (x.0 + y.0, x.1 + y.1)
+    }
+
+    /// The seams at `seams` (the rows of `w` hold their rows), in parallel.
+    fn seams(&self, seams: &[usize], w: Rows<'_>) -> (f64, f64) {
+        let grid = self.all.grid;
+        match seams.len() {
+            0 => (0.0, 0.0),
+            1 => {
+                let b = seams[0];
+                let (r0, r1) = bands::seam_rows(b);
+                let (_, rest) = w.split(grid.row_start(r0));
+                let (mut w, _) = rest.split(grid.row_start(r1));
+                let seam = bands::seam(b);
+                let mut t = (0.0, 0.0);
+                let add = |t: &mut (f64, f64), (dt, density): (f64, bool)| {
+                    if density {
+                        t.0 += dt;
+                    } else {
+                        t.1 += dt;
+                    }
+                };
+                for op in seam.head {
+                    add(&mut t, self.run(op, &mut w, false, false));
+                }
+                // the two chains (rows below b, rows from b) at once
+                let (mut lo, mut hi) = w.reborrow().split(grid.row_start(b));
+                let (mut x, mut y) = ((0.0, 0.0), (0.0, 0.0));
+                par::join(
+                    || {
+                        seam.below
+                            .iter()
+                            .for_each(|&op| add(&mut x, self.run(op, &mut lo, false, false)))
+                    },
+                    || {
+                        seam.above
+                            .iter()
+                            .for_each(|&op| add(&mut y, self.run(op, &mut hi, false, false)))
+                    },
+                );
+                add(&mut t, self.run(seam.last, &mut w, false, false));
+                (t.0 + x.0 + y.0, t.1 + x.1 + y.1)
+            }
+            k => {
+                let mid = k / 2;
+                let (lo, hi) = w.split(grid.row_start(bands::seam_rows(seams[mid]).0));
+                let (mut x, mut y) = ((0.0, 0.0), (0.0, 0.0));
+                par::join(
+                    || x = self.seams(&seams[..mid], lo),
+                    || y = self.seams(&seams[mid..], hi),
+                );
+                (x.0 + y.0, x.1 + y.1)
+            }
+        }
+    }
+}
+
+simd::multiversion! {
+    /// The momentum call of cell row `row` ([`momentum_row`]) on the
+    /// lists its continuity call kept.
+    fn momentum_row_kept(ctx: &PassCtx<'_>, nb: &mut NeighborList, kept: &RowLists, row: usize, out: &mut [Vec2]) -> () {
+        let grid = ctx.grid;
+        let base = grid.row_start(row);
+        if row.is_multiple_of(2) {
+            // the first phase's call is the first to touch its two rows
+            out.fill(Vec2::ZERO);
+        }
+        let (mut k, mut at) = (0, 0);
+        for i in base..grid.row_start(row + 1) {
+            let (fl, mi) = ctx.momentum_i(i);
+            let pi = simd::PairI { mi: ctx.m[i - ctx.base], inv_i: ctx.inv_rho[i - ctx.base] };
+            // the groups a few particles ahead, from the second-level cache
+            let ahead = (at + PREFETCH_GROUPS).min(kept.used);
+            simd::prefetch(&kept.groups[ahead..(ahead + 2).min(kept.used)]);
+            // the fold of momentum_row over the same blocks
+            let mut own = Vec2::ZERO;
+            while k < kept.blocks.len() && kept.blocks[k].0 == i {
+                let n = kept.blocks[k].1;
+                at = kept.load(at, n, ctx.x.len(), nb);
+                own += simd::momentum_pairs(nb, &fl, &mi, &pi, out, base);
+                k += 1;
+            }
+            out[i - base] += own;
+        }
+        assert!(k == kept.blocks.len(), "row {row}: lists of other particles kept");
+    }
+}
+
+impl Wcsph {
+    /// The fused sweep: `fluid.drho` (fluid and walls), `fluid.rho`,
+    /// `fluid.p`, `inv_rho` updated as [`Wcsph::continuity_update`] does,
+    /// and the fluid pairs' accelerations in `fluid.a`. Returns the seconds
+    /// spent on the density side and on the momentum side (summed over
+    /// the threads), to share the pass's time between the two stages.
+    pub(super) fn sweep(
+        &self,
+        s: &mut State,
+        t: Real,
+        dt: Real,
+        rho_min: Real,
+        inv_rho: &mut [Real],
+        bal: &mut Balance,
+    ) -> (f64, f64) {
+        let grad_rho = &self.grad_rho;
+        let c = self.coeffs(s, t);
+        let body = s.forcing.total(t);
+        let State {
+            fluid,
+            boundary,
+            grid,
+            bgrid,
+            domain,
+            material,
+            ..
+        } = s;
+        let walls = PassCtx {
+            c,
+            hydro: c.hydro.map(|g| g * (c.rho0 / (c.c0 * c.c0))),
+            body: Vec2::ZERO,
+            x: &fluid.x,
+            base: 0,
+            v: &fluid.v,
+            rho: &[],
+            p: &[],
+            m: &fluid.m,
+            inv_rho: &[],
+            grad_rho: &[],
+            b: boundary,
+            grid,
+            bgrid,
+            domain,
+        };
+        let all = PassCtx {
+            body,
+            grad_rho: if c.renormalised { grad_rho } else { &[] },
+            ..walls
+        };
+        let rows = grid.rows();
+        bal.plan(grid);
+        let sh = Shared {
+            walls,
+            all,
+            near_walls: &self.near_walls,
+            material,
+            dt,
+            rho_min,
+            rows,
+        };
+        let w = Rows {
+            base: 0,
+            drho: &mut fluid.drho,
+            rho: &mut fluid.rho,
+            p: &mut fluid.p,
+            inv_rho,
+            a: &mut fluid.a,
+        };
+        // (reborrowed twice: the bands, then the seams)
+        let Rows {
+            base,
+            drho,
+            rho,
+            p,
+            inv_rho,
+            a,
+        } = w;
+        let first = Rows {
+            base,
+            drho: &mut *drho,
+            rho: &mut *rho,
+            p: &mut *p,
+            inv_rho: &mut *inv_rho,
+            a: &mut *a,
+        };
+        let tb = sh.bands(&bal.bounds, &mut bal.times, first);
+        let second = Rows {
+            base,
+            drho,
+            rho,
+            p,
+            inv_rho,
+            a,
+        };
+        let ts = sh.seams(&bal.bounds[1..bal.bounds.len() - 1], second);
+        bal.learn(grid);
+        (tb.0 + ts.0, tb.1 + ts.1)
+    }
+}
+
+/// Where the sweep cuts the rows into bands: each row's cost per particle,
+/// learned from the bands' wall times, so that the bands take about equal
+/// times (the rows near the floor cost more: the walls' part). Any cut
+/// gives the same results; this one only keeps the threads busy.
+#[derive(Default)]
+pub(super) struct Balance {
+    /// Seconds per particle of each row (smoothed), once learned.
+    cost: Vec<f64>,
+    learned: bool,
+    /// Scratch: the cumulative cost of rows `0..r`.
+    cum: Vec<f64>,
+    bounds: Vec<usize>,
+    times: Vec<f64>,
+    /// About how many bands to cut.
+    pub(super) want: usize,
+    /// The most bands a sweep has had (for the tests).
+    pub(super) most_bands: usize,
+}
+
+impl Balance {
+    /// Cut `g`'s rows into about `want` bands of equal cost.
+    fn plan(&mut self, g: &crate::neighbors::Grid) {
+        let want = self.want;
+        let rows = g.rows();
+        if self.cost.len() != rows {
+            self.cost.clear();
+            self.cost.resize(rows, 1.0);
+            self.learned = false;
+        }
+        self.cum.clear();
+        self.cum.push(0.0);
+        let mut acc = 0.0;
+        for r in 0..rows {
+            acc += (g.row_start(r + 1) - g.row_start(r)) as f64 * self.cost[r];
+            self.cum.push(acc);
+        }
+        let cum = &self.cum;
+        bands::boundaries(rows, |r| cum[r], want, &mut self.bounds);
+        self.times.clear();
+        self.times.resize(self.bounds.len() - 1, 0.0);
+        self.most_bands = self.most_bands.max(self.times.len());
+    }
+
+    /// Learn the rows' costs from the bands' times of the last sweep.
+    fn learn(&mut self, g: &crate::neighbors::Grid) {
+        for (w, &t) in self.bounds.windows(2).zip(&self.times) {
+            let n = g.row_start(w[1]) - g.row_start(w[0]);
+            if n == 0 || t <= 0.0 {
+                continue;
+            }
+            let c = t / n as f64;
+            for cost in &mut self.cost[w[0]..w[1]] {
+                *cost = if self.learned { 0.5 * (*cost + c) } else { c };
+            }
+        }
+        self.learned = true;
+    }
+}
