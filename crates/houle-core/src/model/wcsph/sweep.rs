@@ -119,10 +119,17 @@ const ENTRIES_PER_PARTICLE: usize = 16;
 /// The kept lists may cost at most this many bytes per fluid particle.
 const LIST_BYTES_PER_PARTICLE: usize = 32;
 
-/// Whether the sweep applies (the pairs once, on a sorted grid without a
-/// periodic wrap) and its kept lists stay small: each thread keeps 4
-/// rows' lists, which for a small problem (few, long rows) would cost more
-/// memory than the sifting they save is worth.
+/// A thread's kept lists must fit in this many bytes: they are read back
+/// two rows after they were written, which pays only while they stay in
+/// the core's second-level cache (2 MB a core on the machine of
+/// `docs/performance.md`, where 1M particles' 3.8 MB made the 2-thread
+/// step no faster; most x86 cores since 2017 have 1–2 MB).
+const LIST_BYTES_PER_THREAD: usize = 3 << 19;
+
+/// Whether the sweep applies ([`applies`]) and pays: each thread keeps 4
+/// rows' lists, which must cost at most [`LIST_BYTES_PER_PARTICLE`] (a
+/// small problem has few, long rows) and fit [`LIST_BYTES_PER_THREAD`]
+/// (a large one has long rows too).
 pub(super) fn worth_it(s: &State) -> bool {
     let g = &s.grid;
     if !applies(s) || g.rows() < 2 * bands::MIN_BAND {
@@ -132,8 +139,9 @@ pub(super) fn worth_it(s: &State) -> bool {
         .map(|r| g.row_start(r + 1) - g.row_start(r))
         .max()
         .unwrap_or(0);
-    let kept = par::threads() * 4 * widest * ENTRIES_PER_PARTICLE * RowLists::ENTRY_BYTES;
-    kept <= LIST_BYTES_PER_PARTICLE * s.fluid.len()
+    let per_thread = 4 * widest * ENTRIES_PER_PARTICLE * RowLists::ENTRY_BYTES;
+    per_thread <= LIST_BYTES_PER_THREAD
+        && par::threads() * per_thread <= LIST_BYTES_PER_PARTICLE * s.fluid.len()
 }
 
 /// Whether the sweep can run: the pairs once need a sorted grid without a
