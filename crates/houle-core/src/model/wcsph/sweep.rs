@@ -17,13 +17,12 @@ use std::time::Instant;
 /// The neighbour blocks of one row's particles as its continuity call
 /// sifted them (indices, `x_ij` and ∂W/∂r / r; r² is recomputed, the same
 /// operations as the sift's), for its momentum call. Each block is one
-/// run of groups of 8 entries: per group the x components, the y
-/// components, the factors and the indices (two to an f64's bits), so
-/// that the momentum call reads one stream.
+/// run of groups of 8 entries (x components, y components, factors,
+/// indices), so that the momentum call reads one stream.
 #[derive(Default)]
 pub(super) struct RowLists {
-    /// The row, or `usize::MAX` when the slot holds none.
-    row: usize,
+    /// The row whose lists the slot holds.
+    row: Option<usize>,
     /// Particle and entry count of each block, in call order.
     blocks: Vec<(usize, usize)>,
     /// Groups in use.
@@ -43,7 +42,7 @@ struct Group {
 
 impl RowLists {
     fn start(&mut self, row: usize) {
-        self.row = row;
+        self.row = Some(row);
         self.blocks.clear();
         self.used = 0;
     }
@@ -54,8 +53,8 @@ impl RowLists {
         let (n, at) = (nb.len, self.used);
         let g = n.div_ceil(8);
         if self.groups.len() < at + g {
-            // grow (kept from step to step: no allocation once warm), by
-            // a row's worth at most
+            // grow to what is needed and a little more (kept from step to
+            // step: no allocation once warm)
             self.groups.reserve_exact(at + g + 64 - self.groups.len());
             self.groups.resize(at + g + 64, Group::default());
         }
@@ -305,7 +304,7 @@ impl Shared<'_> {
                         RING.with(|ring| {
                             let ring = ring.borrow();
                             let slot = &ring[r % 4];
-                            assert_eq!(slot.row, r, "row {r}'s lists were not kept");
+                            assert_eq!(slot.row, Some(r), "row {r}'s lists were not kept");
                             momentum_row_kept(&ctx, nb, slot, r, out);
                         });
                     } else {
