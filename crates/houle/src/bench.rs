@@ -449,6 +449,7 @@ pub fn main(args: BenchArgs) -> ExitCode {
             "load_average_start": load_start,
             "load_average_end": load_end,
             "stages": STAGES,
+            "stage_note": "wcsph between about 75k and 170k particles (2 threads) runs its continuity and momentum pairs in one sweep; that sweep's time is shared between density and forces in proportion to the time its threads spent on each",
             "bytes_counted": "heap held by the world (all particle arrays, grids, scratch; capacities) after the warm-up, per fluid particle",
             "results": results,
             "failed": failed,

@@ -16,6 +16,10 @@
 //! dt ← cfl·min(h/(c0 + |v|max), sqrt(h/|a|max), h²/(2ν))
 //! ```
 //!
+//! Where the grid allows, the continuity pass, the update and the
+//! momentum pass's fluid pairs run as one sweep over bands of cell rows
+//! ([`crate::bands`], `sweep.rs`), with the same results byte for byte.
+//!
 //! Integrating ρ in both kicks instead (with a single evaluation per step)
 //! is a second-order Runge–Kutta for the acoustic waves, which amplifies
 //! them every step: the hydrostatic tank then blows up at cfl = 0.25.

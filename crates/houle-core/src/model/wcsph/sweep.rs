@@ -115,8 +115,9 @@ thread_local! {
 /// about 28 neighbours at h = 1.5·dx, in two groups of 8.
 const ENTRIES_PER_PARTICLE: usize = 16;
 
-/// The kept lists may cost at most this many bytes per fluid particle.
-const LIST_BYTES_PER_PARTICLE: usize = 32;
+/// The kept lists may cost at most this many bytes per fluid particle:
+/// the step holds about 165 without them, and must stay within 200.
+const LIST_BYTES_PER_PARTICLE: usize = 28;
 
 /// A thread's kept lists must fit in this many bytes: they are read back
 /// two rows after they were written, which pays only while they stay in
