@@ -751,16 +751,14 @@ pub const LIST_PAD: usize = 8;
 ///
 /// About 5 kB: keep one per thread ([`NeighborList::with`]) rather than
 /// one per particle.
+///
+/// Every array starts on a 64-byte boundary (the struct is aligned so, and
+/// each array before the indices is a whole number of 64 bytes), so that a
+/// group of 8 entries is one cache line of each: a vector store of a group
+/// then forwards to the vector load that reads it back.
 #[derive(Clone, Debug)]
+#[repr(C, align(64))]
 pub struct NeighborList {
-    /// Number of neighbours in the block (crate-private, like `j` and
-    /// `bound`: the vectorised loops rely on `j[k] < bound` for `k < len`).
-    pub(crate) len: usize,
-    /// Their indices (crate-private: read them with [`NeighborList::js`]).
-    pub(crate) j: [u32; LIST_CAP + LIST_PAD],
-    /// Every index of the block is below this: the length of the points
-    /// the block was gathered from.
-    pub(crate) bound: usize,
     /// `x_i − x_j`, x component (m).
     pub dx: [Real; LIST_CAP + LIST_PAD],
     /// `x_i − x_j`, y component (m).
@@ -769,7 +767,18 @@ pub struct NeighborList {
     pub r2: [Real; LIST_CAP + LIST_PAD],
     /// Free per-neighbour scratch.
     pub f: [Real; LIST_CAP + LIST_PAD],
+    /// Their indices (crate-private: read them with [`NeighborList::js`]).
+    pub(crate) j: [u32; LIST_CAP + LIST_PAD],
+    /// Number of neighbours in the block (crate-private, like `j` and
+    /// `bound`: the vectorised loops rely on `j[k] < bound` for `k < len`).
+    pub(crate) len: usize,
+    /// Every index of the block is below this: the length of the points
+    /// the block was gathered from.
+    pub(crate) bound: usize,
 }
+
+// each f64 array a whole number of cache lines
+const _: () = assert!((LIST_CAP + LIST_PAD) * 8 % 64 == 0);
 
 impl Default for NeighborList {
     fn default() -> Self {

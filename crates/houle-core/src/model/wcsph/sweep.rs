@@ -88,9 +88,11 @@ impl RowLists {
             nb.dy[e..e + 8].copy_from_slice(&src.dy);
             nb.f[e..e + 8].copy_from_slice(&src.f);
             nb.j[e..e + 8].copy_from_slice(&src.j);
-            // as the sift: dx·dx + dy·dy (no FMA)
-            for l in e..e + 8 {
-                nb.r2[l] = nb.dx[l] * nb.dx[l] + nb.dy[l] * nb.dy[l];
+            // as the sift: dx·dx + dy·dy (no FMA), from the group (not
+            // read back from the list just stored: a store of 64 bytes
+            // across a cache line does not forward to the load)
+            for l in 0..8 {
+                nb.r2[e + l] = src.dx[l] * src.dx[l] + src.dy[l] * src.dy[l];
             }
         }
         at + g
