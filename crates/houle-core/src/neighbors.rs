@@ -778,7 +778,7 @@ pub struct NeighborList {
 }
 
 // each f64 array a whole number of cache lines
-const _: () = assert!((LIST_CAP + LIST_PAD) * 8 % 64 == 0);
+const _: () = assert!(((LIST_CAP + LIST_PAD) * 8).is_multiple_of(64));
 
 impl Default for NeighborList {
     fn default() -> Self {
