@@ -1023,14 +1023,14 @@ mod tests {
 
         /// `fold_forward_cached` hands over the blocks `fold_forward_lists`
         /// does, entry for entry and bit for bit (indices, x_ij, r²), on
-        /// the AVX-512 and the portable paths, with coincident points and
+        /// every path the CPU has (portable, AVX2, AVX-512), with coincident points and
         /// cells too full for the cache (the fallback) among them.
         #[test]
         fn cached_forward_lists_equal_the_uncached(
             pts in prop::collection::vec((-0.5f64..2.5, -0.5f64..1.5), 1..250),
             dense in 0usize..160,
             radius in 0.05f64..0.6,
-            vector in any::<bool>(),
+            path in 0usize..3,
         ) {
             let mut pts: Vec<Vec2> = pts.into_iter().map(|(a, b)| Vec2::new(a, b)).collect();
             // a cluster (more than a block of candidates for small radii)
@@ -1044,7 +1044,9 @@ mod tests {
             let blocks = |nb: &NeighborList| -> Vec<(u32, u64, u64, u64)> {
                 (0..nb.len()).map(|k| (nb.j[k], nb.dx[k].to_bits(), nb.dy[k].to_bits(), nb.r2[k].to_bits())).collect()
             };
-            crate::simd::set_enabled(vector);
+            // one of the paths this CPU has (the portable one, AVX2, AVX-512)
+            let paths = crate::simd::paths();
+            crate::simd::set_widest(paths[path.min(paths.len() - 1)]);
             let mut list = NeighborList::default();
             let mut cell = ForwardCell::default();
             for i in 0..sorted.len() {

@@ -91,6 +91,11 @@ pub fn compact(
             // bounds the function relies on were asserted.
             return unsafe { x86::compact_avx512(xi, points, s, e, r2max, list) };
         }
+        if avx2() && points.len() < GATHER_LIMIT {
+            // SAFETY: AVX2 and POPCNT are present (checked just above), and
+            // the bounds the function relies on were asserted.
+            return unsafe { x86::compact_avx2(xi, points, s, e, r2max, list) };
+        }
     }
     compact_scalar(xi, points, s, e, r2max, list)
 }
@@ -140,6 +145,11 @@ pub fn compact_cell(
             // SAFETY: AVX-512F is present (checked just above); the bounds
             // were asserted.
             return unsafe { x86::compact_cell_avx512(xi, k0, cell, r2max, list) };
+        }
+        if avx2() {
+            // SAFETY: AVX2 and POPCNT are present (checked just above); the
+            // bounds were asserted.
+            return unsafe { x86::compact_cell_avx2(xi, k0, cell, r2max, list) };
         }
     }
     compact_cell_scalar(xi, k0, cell, r2max, list)
@@ -221,6 +231,11 @@ pub fn cells_of(g: CellGrid, x: &[Vec2], out: &mut [u32]) {
             // were asserted.
             return unsafe { x86::cells_of_avx512(g, x, out) };
         }
+        if avx2() {
+            // SAFETY: AVX2 is present (checked just above); the lengths
+            // were asserted.
+            return unsafe { x86::cells_of_avx2(g, x, out) };
+        }
     }
     cells_of_scalar(g, x, out)
 }
@@ -235,23 +250,73 @@ fn cells_of_scalar(g: CellGrid, x: &[Vec2], out: &mut [u32]) {
     }
 }
 
-static ENABLED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+/// The vector paths, narrowest first.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Isa {
+    /// The portable code, compiled for the target's baseline (SSE2 on x86-64).
+    Portable = 0,
+    /// AVX2 with FMA (most x86-64 CPUs since 2013–2015), 4 f64 lanes.
+    Avx2 = 1,
+    /// AVX-512F, 8 f64 lanes.
+    Avx512 = 2,
+}
+
+/// The widest path allowed (an [`Isa`] as u8).
+static WIDEST: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(Isa::Avx512 as u8);
 
 /// Allow (the default) or forbid the vectorised paths, for tests and
 /// benchmarks that compare them with the portable ones. The results are
 /// the same either way.
 pub fn set_enabled(on: bool) {
-    ENABLED.store(on, std::sync::atomic::Ordering::Relaxed);
+    set_widest(if on { Isa::Avx512 } else { Isa::Portable });
+}
+
+/// Allow the paths up to `isa` only (the CPU permitting): for tests that
+/// compare each path the CPU has with the portable one. The results are
+/// the same whatever the path.
+pub fn set_widest(isa: Isa) {
+    WIDEST.store(isa as u8, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// The paths this CPU can take, narrowest first (the portable one always).
+pub fn paths() -> Vec<Isa> {
+    let mut out = vec![Isa::Portable];
+    #[cfg(target_arch = "x86_64")]
+    {
+        if has_avx2() {
+            out.push(Isa::Avx2);
+        }
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            out.push(Isa::Avx512);
+        }
+    }
+    out
+}
+
+/// Whether the CPU has what the AVX2 paths are compiled for.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn has_avx2() -> bool {
+    std::arch::is_x86_feature_detected!("avx2")
+        && std::arch::is_x86_feature_detected!("fma")
+        && std::arch::is_x86_feature_detected!("bmi1")
+        && std::arch::is_x86_feature_detected!("bmi2")
+        && std::arch::is_x86_feature_detected!("lzcnt")
+        && std::arch::is_x86_feature_detected!("popcnt")
+}
+
+#[inline]
+fn widest() -> u8 {
+    WIDEST.load(std::sync::atomic::Ordering::Relaxed)
 }
 
 /// Whether the AVX-512 paths are used: the CPU has AVX-512F (detected
-/// once; the standard library caches the answer) and they are enabled.
+/// once; the standard library caches the answer) and they are allowed.
 #[inline]
 pub fn avx512() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        ENABLED.load(std::sync::atomic::Ordering::Relaxed)
-            && std::arch::is_x86_feature_detected!("avx512f")
+        widest() >= Isa::Avx512 as u8 && std::arch::is_x86_feature_detected!("avx512f")
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
@@ -259,11 +324,37 @@ pub fn avx512() -> bool {
     }
 }
 
-/// Run `f` inside a function compiled for AVX-512 where the CPU has it:
-/// `f` is inlined there, so the compiler vectorises its loops (square
-/// roots, divisions) 8 lanes wide instead of SSE2's 2. Fused multiply-adds
-/// are never formed without an explicit call, so the results are those of
-/// the portable build, bit for bit.
+/// Whether the AVX2 paths are used: the AVX-512 ones are not, the CPU has
+/// AVX2, FMA, POPCNT, BMI1, BMI2 and LZCNT, and they are allowed.
+#[inline]
+pub fn avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        widest() >= Isa::Avx2 as u8 && !avx512() && has_avx2()
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The widest vector extension the paths use on this CPU, for reports.
+pub fn isa() -> &'static str {
+    if avx512() {
+        "avx512"
+    } else if avx2() {
+        "avx2"
+    } else {
+        "portable"
+    }
+}
+
+/// Run `f` inside a function compiled for AVX-512, or for AVX2 where the
+/// CPU has that and not AVX-512: `f` is inlined there, so the compiler
+/// vectorises its loops (square roots, divisions) 8 or 4 lanes wide
+/// instead of SSE2's 2. Fused multiply-adds are never formed without an
+/// explicit call, so the results are those of the portable build, bit for
+/// bit.
 #[inline(always)]
 pub fn dispatch<R>(f: impl FnOnce() -> R) -> R {
     #[cfg(target_arch = "x86_64")]
@@ -271,6 +362,11 @@ pub fn dispatch<R>(f: impl FnOnce() -> R) -> R {
         if avx512() {
             // SAFETY: AVX-512F was detected on this CPU just above.
             return unsafe { x86::run_avx512(f) };
+        }
+        if avx2() {
+            // SAFETY: AVX2 and the rest of run_avx2's features were
+            // detected on this CPU just above.
+            return unsafe { x86::run_avx2(f) };
         }
     }
     f()
@@ -383,6 +479,11 @@ fn continuity_sum(
         if avx512() && nb.bound < GATHER_LIMIT && window < GATHER_LIMIT {
             // SAFETY: AVX-512F is present; the indices were checked above.
             return unsafe { x86::continuity_avx512(nb, fl, c, mirror) };
+        }
+        if avx2() && nb.bound < GATHER_LIMIT && window < GATHER_LIMIT {
+            // SAFETY: AVX2 and FMA are present; the indices were checked
+            // above.
+            return unsafe { x86::continuity_avx2(nb, fl, c, mirror) };
         }
     }
     lane_sum(continuity_portable(nb, fl, c, mirror))
@@ -499,6 +600,11 @@ fn momentum_sum(
         if avx512() && nb.bound < GATHER_LIMIT && window < GATHER_LIMIT {
             // SAFETY: AVX-512F is present; the indices were checked above.
             return unsafe { x86::momentum_avx512(nb, fl, c, mirror) };
+        }
+        if avx2() && nb.bound < GATHER_LIMIT && window < GATHER_LIMIT {
+            // SAFETY: AVX2 and FMA are present; the indices were checked
+            // above.
+            return unsafe { x86::momentum_avx2(nb, fl, c, mirror) };
         }
     }
     let (ax, ay) = momentum_portable(nb, fl, c, mirror);
@@ -827,10 +933,11 @@ pub fn slice_viscous(
     }
 }
 
-/// Define a function twice, from one body: compiled for AVX-512 (called
-/// where [`avx512`] says the CPU has it) and for the portable target. The
-/// closures in the body inherit the AVX-512 target features, so their loops
-/// are vectorised for it too; results are bit-identical (see [`dispatch`]).
+/// Define a function three times, from one body: compiled for AVX-512
+/// (called where [`avx512`] says the CPU has it), for AVX2 (where [`avx2`]
+/// does) and for the portable target. The closures in the body inherit
+/// the target features, so their loops are vectorised for them too;
+/// results are bit-identical (see [`dispatch`]).
 ///
 /// ```text
 /// simd::multiversion! {
@@ -851,6 +958,15 @@ macro_rules! multiversion {
                     // SAFETY: the CPU has AVX-512F (checked just above).
                     #[allow(unsafe_code)]
                     let out = unsafe { avx512($($arg),*) };
+                    return out;
+                }
+                #[target_feature(enable = "avx2,fma,popcnt,bmi1,bmi2,lzcnt")]
+                fn avx2($($arg: $ty),*) -> $ret $body
+                if $crate::simd::avx2() {
+                    // SAFETY: the CPU has AVX2 and the other features
+                    // (checked just above).
+                    #[allow(unsafe_code)]
+                    let out = unsafe { avx2($($arg),*) };
                     return out;
                 }
             }
@@ -875,6 +991,17 @@ mod x86 {
     #[target_feature(enable = "avx512f,avx2,fma,popcnt,bmi1,bmi2,lzcnt")]
     #[inline]
     pub(super) unsafe fn run_avx512<R>(f: impl FnOnce() -> R) -> R {
+        f()
+    }
+
+    /// `f()`, compiled for AVX2 with FMA and the bit-manipulation
+    /// extensions.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2, FMA, POPCNT, BMI1, BMI2 and LZCNT.
+    #[target_feature(enable = "avx2,fma,popcnt,bmi1,bmi2,lzcnt")]
+    #[inline]
+    pub(super) unsafe fn run_avx2<R>(f: impl FnOnce() -> R) -> R {
         f()
     }
 
@@ -1659,6 +1786,489 @@ mod x86 {
         }
         n
     }
+
+    // ---- AVX2: the lanes of the AVX-512 paths in two registers of 4 ----
+    //
+    // Lane `l` of a group of 8 entries is lane `l % 4` of its half (`.0`
+    // for entries 0–3, `.1` for 4–7), and every lane goes through the same
+    // operations, in the same order, as on the AVX-512 path: the sums come
+    // out the same, bit for bit. The masked-out lanes of a tail carry
+    // zeros (the gathers' source) or whatever the list's padding holds;
+    // they are cleared before they are added, as the AVX-512 path does.
+
+    /// 8 f64 lanes as two AVX2 registers (lanes 0–3, lanes 4–7).
+    #[derive(Clone, Copy)]
+    struct D8(__m256d, __m256d);
+
+    macro_rules! d8_ops {
+        ($($name:ident = $op:ident;)*) => {$(
+            #[target_feature(enable = "avx2")]
+            #[inline]
+            fn $name(a: D8, b: D8) -> D8 {
+                D8($op(a.0, b.0), $op(a.1, b.1))
+            }
+        )*};
+    }
+    d8_ops! {
+        add8 = _mm256_add_pd;
+        sub8 = _mm256_sub_pd;
+        mul8 = _mm256_mul_pd;
+        div8 = _mm256_div_pd;
+        min8 = _mm256_min_pd;
+        and8 = _mm256_and_pd;
+    }
+
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn set8(x: f64) -> D8 {
+        D8(_mm256_set1_pd(x), _mm256_set1_pd(x))
+    }
+
+    /// The local indices `j − base` of the block's entries `k0..k0 + 8`,
+    /// 0 in the lanes past `nb.len` (element 0 exists: the block is not
+    /// empty), and the count of those below `nb.len` (1 to 8).
+    #[inline(always)]
+    fn local_at(nb: &NeighborList, k0: usize, base: usize) -> ([usize; 8], usize) {
+        let cnt = (nb.len - k0).min(8);
+        let mut jl = [0; 8];
+        for (l, o) in jl.iter_mut().enumerate() {
+            let j = nb.j[k0 + l] as usize;
+            *o = if l < cnt { j.wrapping_sub(base) } else { 0 };
+        }
+        (jl, cnt)
+    }
+
+    /// The lane mask of the first `cnt` lanes (all bits set in a used
+    /// lane).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn lane_mask(cnt: usize) -> D8 {
+        let left = _mm256_set1_epi64x(cnt as i64);
+        let lo = _mm256_cmpgt_epi64(left, _mm256_set_epi64x(3, 2, 1, 0));
+        let hi = _mm256_cmpgt_epi64(left, _mm256_set_epi64x(7, 6, 5, 4));
+        D8(_mm256_castsi256_pd(lo), _mm256_castsi256_pd(hi))
+    }
+
+    /// `src[jl[l]]` in lane `l`, by plain loads.
+    ///
+    /// # Safety
+    /// AVX2; every index is below the length of `src`'s array.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn fetch8(src: *const f64, jl: &[usize; 8]) -> D8 {
+        // SAFETY: per the function's contract.
+        unsafe {
+            let at = |l: usize| *src.add(jl[l]);
+            D8(
+                _mm256_set_pd(at(3), at(2), at(1), at(0)),
+                _mm256_set_pd(at(7), at(6), at(5), at(4)),
+            )
+        }
+    }
+
+    /// The x and y components of `src[jl[l]]` (2 f64 each) in lane `l`,
+    /// by plain loads.
+    ///
+    /// # Safety
+    /// AVX2; every index is below the length of `src`'s array of pairs.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn fetch8_xy(src: *const f64, jl: &[usize; 8]) -> (D8, D8) {
+        // SAFETY: per the function's contract.
+        unsafe {
+            let at = |l: usize| _mm_loadu_pd(src.add(2 * jl[l]));
+            let half = |l: usize| {
+                // [x_l, y_l, x_l+2, y_l+2] and [x_l+1, y_l+1, x_l+3, y_l+3]
+                let a = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(at(l)), at(l + 2));
+                let b = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(at(l + 1)), at(l + 3));
+                (_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b))
+            };
+            let ((x0, y0), (x1, y1)) = (half(0), half(4));
+            (D8(x0, x1), D8(y0, y1))
+        }
+    }
+
+    /// Load 8 entries of a block array from `k0`.
+    ///
+    /// # Safety
+    /// AVX2; `k0 + 8 <= LIST_CAP + LIST_PAD`.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn load8(a: &[Real; LIST_CAP + crate::neighbors::LIST_PAD], k0: usize) -> D8 {
+        // SAFETY: per the function's contract.
+        unsafe {
+            D8(
+                _mm256_loadu_pd(a.as_ptr().add(k0)),
+                _mm256_loadu_pd(a.as_ptr().add(k0 + 4)),
+            )
+        }
+    }
+
+    /// [`lane_sum`](super::lane_sum) of the 8 lanes, as `lanes_total`.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn lanes_total2(a: D8) -> f64 {
+        let s = _mm256_add_pd(a.0, a.1);
+        let t = _mm_add_pd(_mm256_castpd256_pd128(s), _mm256_extractf128_pd::<1>(s));
+        _mm_cvtsd_f64(_mm_add_sd(t, _mm_unpackhi_pd(t, t)))
+    }
+
+    /// The lanes of `a` as an array.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn lanes8(a: D8) -> [f64; 8] {
+        let mut out = [0.0; 8];
+        // SAFETY: out holds 8 f64.
+        unsafe {
+            _mm256_storeu_pd(out.as_mut_ptr(), a.0);
+            _mm256_storeu_pd(out.as_mut_ptr().add(4), a.1);
+        }
+        out
+    }
+
+    /// [`continuity_sum`](super::continuity_sum) with AVX2: the terms of
+    /// `continuity_terms` 8 entries per iteration; with a mirror, its
+    /// updates one lane at a time (AVX2 has no scatter), the same
+    /// operations as the vector lanes'.
+    ///
+    /// # Safety
+    /// AVX2 and FMA; as [`continuity_avx512`].
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn continuity_avx2(
+        nb: &NeighborList,
+        fl: &FluidView<'_>,
+        c: &ContinuityI,
+        mut mirror: Option<Mirror<'_, Real>>,
+    ) -> Real {
+        let set = set8;
+        let (vix, viy, rhoi, ghx, ghy) = (
+            set(c.vi.x),
+            set(c.vi.y),
+            set(c.rhoi),
+            set(c.gh.x),
+            set(c.gh.y),
+        );
+        let (delta2, gix, giy, half) = (set(c.delta2), set(c.grad_i.x), set(c.grad_i.y), set(0.5));
+        let v = fl.v.as_ptr() as *const f64;
+        let grad = fl.grad_rho.as_ptr() as *const f64;
+        let mut acc = set(0.0);
+        let mut k0 = 0;
+        while k0 < nb.len {
+            // SAFETY: k0 < len <= LIST_CAP, so k0 + 8 <= LIST_CAP +
+            // LIST_PAD; the masked-in indices j − base are below the
+            // arrays' lengths (the caller's contract), and v and grad hold
+            // 2 f64 per index.
+            unsafe {
+                let (jl, cnt) = local_at(nb, k0, fl.base);
+                let mask = lane_mask(cnt);
+                let (fw, dx, dy) = (load8(&nb.f, k0), load8(&nb.dx, k0), load8(&nb.dy, k0));
+                let (vjx, vjy) = fetch8_xy(v, &jl);
+                let vr = add8(mul8(sub8(vix, vjx), dx), mul8(sub8(viy, vjy), dy));
+                let mut rho_ij = sub8(
+                    sub8(rhoi, fetch8(fl.rho.as_ptr(), &jl)),
+                    add8(mul8(ghx, dx), mul8(ghy, dy)),
+                );
+                if c.renormalised {
+                    let (gjx, gjy) = fetch8_xy(grad, &jl);
+                    let gx = add8(gix, gjx);
+                    let gy = add8(giy, gjy);
+                    let gr = add8(mul8(gx, dx), mul8(gy, dy));
+                    rho_ij = sub8(rho_ij, mul8(half, gr));
+                }
+                let mj = fetch8(fl.m.as_ptr(), &jl);
+                let a = mul8(fw, vr);
+                let b = mul8(mul8(delta2, rho_ij), fw);
+                let inv_j = fetch8(fl.inv_rho.as_ptr(), &jl);
+                let d = mul8(mj, add8(a, mul8(b, inv_j)));
+                acc = add8(acc, and8(mask, d));
+                if let Some(m) = &mut mirror {
+                    let (a, b) = (lanes8(a), lanes8(b));
+                    for l in 0..cnt {
+                        let j = nb.j[k0 + l] as usize;
+                        m.out[j - m.base] += m.pi.mi * (a[l] - b[l] * m.pi.inv_i);
+                    }
+                }
+            }
+            k0 += 8;
+        }
+        lanes_total2(acc)
+    }
+
+    /// [`momentum_sum`](super::momentum_sum) with AVX2: as
+    /// [`continuity_avx2`].
+    ///
+    /// # Safety
+    /// As [`continuity_avx2`].
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn momentum_avx2(
+        nb: &NeighborList,
+        fl: &FluidView<'_>,
+        c: &MomentumI,
+        mut mirror: Option<Mirror<'_, Vec2>>,
+    ) -> Vec2 {
+        let set = set8;
+        let (vix, viy, rhoi, p_i, inv_i) = (
+            set(c.vi.x),
+            set(c.vi.y),
+            set(c.rhoi),
+            set(c.pi),
+            set(c.inv_i),
+        );
+        let (ach, eta2, nu, eta2_nu) = (set(c.alpha_c0_h), set(c.eta2), set(c.nu), set(c.eta2_nu));
+        let (zero, two) = (set(0.0), set(2.0));
+        let v = fl.v.as_ptr() as *const f64;
+        let (mut ax, mut ay) = (zero, zero);
+        let mut k0 = 0;
+        while k0 < nb.len {
+            // SAFETY: as in continuity_avx2.
+            unsafe {
+                let (jl, cnt) = local_at(nb, k0, fl.base);
+                let mask = lane_mask(cnt);
+                let (fw, dx, dy, r2) = (
+                    load8(&nb.f, k0),
+                    load8(&nb.dx, k0),
+                    load8(&nb.dy, k0),
+                    load8(&nb.r2, k0),
+                );
+                let inv_j = fetch8(fl.inv_rho.as_ptr(), &jl);
+                let rhoj = fetch8(fl.rho.as_ptr(), &jl);
+                let pj = fetch8(fl.p.as_ptr(), &jl);
+                let (vjx, vjy) = fetch8_xy(v, &jl);
+                let vx = sub8(vix, vjx);
+                let vy = sub8(viy, vjy);
+                let vr = add8(mul8(vx, dx), mul8(vy, dy));
+                // min(vr, 0) as f64::min: 0 where vr is NaN (the second
+                // operand)
+                let pi_ij = div8(
+                    mul8(mul8(ach, min8(vr, zero)), two),
+                    mul8(add8(r2, eta2), add8(rhoi, rhoj)),
+                );
+                let sc = mul8(sub8(mul8(add8(p_i, pj), mul8(inv_i, inv_j)), pi_ij), fw);
+                let lam = div8(
+                    mul8(mul8(nu, add8(inv_i, inv_j)), mul8(r2, fw)),
+                    add8(r2, eta2_nu),
+                );
+                let tx = sub8(mul8(lam, vx), mul8(sc, dx));
+                let ty = sub8(mul8(lam, vy), mul8(sc, dy));
+                let mj = fetch8(fl.m.as_ptr(), &jl);
+                ax = add8(ax, and8(mask, mul8(mj, tx)));
+                ay = add8(ay, and8(mask, mul8(mj, ty)));
+                if let Some(m) = &mut mirror {
+                    let (tx, ty) = (lanes8(tx), lanes8(ty));
+                    for l in 0..cnt {
+                        let j = nb.j[k0 + l] as usize;
+                        let o = &mut m.out[j - m.base];
+                        o.x -= m.pi.mi * tx[l];
+                        o.y -= m.pi.mi * ty[l];
+                    }
+                }
+            }
+            k0 += 8;
+        }
+        Vec2::new(lanes_total2(ax), lanes_total2(ay))
+    }
+
+    /// For each mask of 4 lanes, the 32-bit elements of its f64 lanes
+    /// moved to the front (`_mm256_permutevar8x32_epi32` indices).
+    static COMPRESS_D: [[i32; 8]; 16] = compress_table(2);
+    /// For each mask of 4 lanes, its 32-bit lanes moved to the front.
+    static COMPRESS_J: [[i32; 8]; 16] = compress_table(1);
+
+    const fn compress_table(width: usize) -> [[i32; 8]; 16] {
+        let mut t = [[0; 8]; 16];
+        let mut m = 0;
+        while m < 16 {
+            let (mut o, mut l) = (0, 0);
+            while l < 4 {
+                if m & (1 << l) != 0 {
+                    let mut w = 0;
+                    while w < width {
+                        t[m][o] = (l * width + w) as i32;
+                        o += 1;
+                        w += 1;
+                    }
+                }
+                l += 1;
+            }
+            m += 1;
+        }
+        t
+    }
+
+    /// Store the lanes `inside` (a 4-bit mask) of `x_ij`, r² and the
+    /// indices `j` at entry `n` of the list, moved to its front: 4 lanes
+    /// stored, those past the kept ones overwritten later or ignored.
+    ///
+    /// # Safety
+    /// AVX2; `inside < 16`; `n + 4 <= LIST_CAP + LIST_PAD`.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn store_kept4(
+        list: &mut NeighborList,
+        n: usize,
+        inside: usize,
+        [dx, dy, r2]: [__m256d; 3],
+        j: __m128i,
+    ) {
+        // SAFETY: per the function's contract: the tables have 16 rows of
+        // 8 i32, and every store lies within the arrays' LIST_CAP +
+        // LIST_PAD entries.
+        unsafe {
+            let pd = _mm256_loadu_si256(COMPRESS_D.as_ptr().add(inside) as *const __m256i);
+            let pj = _mm256_loadu_si256(COMPRESS_J.as_ptr().add(inside) as *const __m256i);
+            let mv = |a: __m256d| {
+                _mm256_castsi256_pd(_mm256_permutevar8x32_epi32(_mm256_castpd_si256(a), pd))
+            };
+            _mm256_storeu_pd(list.dx.as_mut_ptr().add(n), mv(dx));
+            _mm256_storeu_pd(list.dy.as_mut_ptr().add(n), mv(dy));
+            _mm256_storeu_pd(list.r2.as_mut_ptr().add(n), mv(r2));
+            let jk = _mm256_permutevar8x32_epi32(_mm256_castsi128_si256(j), pj);
+            _mm_storeu_si128(
+                list.j.as_mut_ptr().add(n) as *mut __m128i,
+                _mm256_castsi256_si128(jk),
+            );
+        }
+    }
+
+    /// x_ij, r² and the mask of `0 < r² < r2max` of 4 candidates.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn sift4(
+        xi: (__m256d, __m256d),
+        xj: __m256d,
+        yj: __m256d,
+        r2max: __m256d,
+    ) -> ([__m256d; 3], usize) {
+        let dx = _mm256_sub_pd(xi.0, xj);
+        let dy = _mm256_sub_pd(xi.1, yj);
+        // dx·dx + dy·dy, as glam's length_squared (no FMA)
+        let r2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
+        let inside = _mm256_and_pd(
+            _mm256_cmp_pd::<_CMP_LT_OQ>(r2, r2max),
+            _mm256_cmp_pd::<_CMP_GT_OQ>(r2, _mm256_setzero_pd()),
+        );
+        ([dx, dy, r2], _mm256_movemask_pd(inside) as usize)
+    }
+
+    /// [`compact_cell`](super::compact_cell) with AVX2 from candidate
+    /// `k0` on, 4 candidates per iteration (the padding after the last
+    /// lies at infinity).
+    ///
+    /// # Safety
+    /// AVX2 and POPCNT; `k0 <= cell.len <= LIST_CAP`.
+    #[target_feature(enable = "avx2,popcnt")]
+    pub(super) unsafe fn compact_cell_avx2(
+        xi: Vec2,
+        k0: usize,
+        cell: &Candidates,
+        r2max: Real,
+        list: &mut NeighborList,
+    ) -> usize {
+        let xi = (_mm256_set1_pd(xi.x), _mm256_set1_pd(xi.y));
+        let r2max = _mm256_set1_pd(r2max);
+        let mut n = 0;
+        let mut k = k0;
+        while k < cell.len {
+            // SAFETY: k < cell.len <= LIST_CAP, so k + 4 <= LIST_CAP +
+            // LIST_PAD (the lanes past len are the padding, out of reach);
+            // the stores write 4 elements from n <= k − k0.
+            unsafe {
+                let xj = _mm256_loadu_pd(cell.x.as_ptr().add(k));
+                let yj = _mm256_loadu_pd(cell.y.as_ptr().add(k));
+                let j = _mm_loadu_si128(cell.j.as_ptr().add(k) as *const __m128i);
+                let (d, inside) = sift4(xi, xj, yj, r2max);
+                store_kept4(list, n, inside, d, j);
+                n += inside.count_ones() as usize;
+            }
+            k += 4;
+        }
+        n
+    }
+
+    /// [`compact`](super::compact) with AVX2, 4 candidates per iteration;
+    /// the last 0–3 by the portable path. Returns the new length.
+    ///
+    /// # Safety
+    /// AVX2 and POPCNT; `s <= e <= points.len() < GATHER_LIMIT` and
+    /// `list.len + (e − s) <= LIST_CAP`.
+    #[target_feature(enable = "avx2,popcnt")]
+    pub(super) unsafe fn compact_avx2(
+        xi: Vec2,
+        points: &[Vec2],
+        s: usize,
+        e: usize,
+        r2max: Real,
+        list: &mut NeighborList,
+    ) -> usize {
+        // `Vec2` (glam's DVec2) is two f64, x then y
+        let base = points.as_ptr() as *const f64;
+        let xiv = (_mm256_set1_pd(xi.x), _mm256_set1_pd(xi.y));
+        let r2v = _mm256_set1_pd(r2max);
+        let iota = _mm_set_epi32(3, 2, 1, 0);
+        let mut n = list.len;
+        let mut k = s;
+        while k + 4 <= e {
+            // SAFETY: the loads read points k..k + 4, below e <=
+            // points.len(); the stores write 4 elements from n, and n + 4
+            // <= LIST_CAP (n + (e − k) <= LIST_CAP holds throughout).
+            unsafe {
+                let lo = _mm256_loadu_pd(base.add(2 * k)); // x0 y0 x1 y1
+                let hi = _mm256_loadu_pd(base.add(2 * k + 4)); // x2 y2 x3 y3
+                let xj = _mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_unpacklo_pd(lo, hi));
+                let yj = _mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_unpackhi_pd(lo, hi));
+                let (d, inside) = sift4(xiv, xj, yj, r2v);
+                let j = _mm_add_epi32(_mm_set1_epi32(k as i32), iota);
+                store_kept4(list, n, inside, d, j);
+                n += inside.count_ones() as usize;
+            }
+            k += 4;
+        }
+        list.len = n;
+        compact_scalar(xi, points, k, e, r2max, list)
+    }
+
+    /// [`cells_of`](super::cells_of) with AVX2, 4 points at a time (as
+    /// `cells_of_avx512`: `trunc(min(f, n − 1))` where `f ≥ 1`, 0 in the
+    /// other lanes); the last 0–3 by the portable path.
+    ///
+    /// # Safety
+    /// AVX2; `x.len() == out.len()`; `nx·ny < 2³¹`.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn cells_of_avx2(g: CellGrid, x: &[Vec2], out: &mut [u32]) {
+        let base = x.as_ptr() as *const f64;
+        let set = _mm256_set1_pd;
+        let (ox, oy, ix, iy) = (set(g.origin.x), set(g.origin.y), set(g.inv.x), set(g.inv.y));
+        let (mx, my) = (set((g.nx - 1) as Real), set((g.ny - 1) as Real));
+        let (one, nx) = (set(1.0), _mm_set1_epi32(g.nx as i32));
+        let cell = |f: __m256d, m: __m256d| {
+            // (min with the finite bound first: where f ≥ 1 it is f or the
+            // bound, never NaN; elsewhere 0)
+            let c = _mm256_blendv_pd(
+                _mm256_setzero_pd(),
+                _mm256_min_pd(f, m),
+                _mm256_cmp_pd::<_CMP_GE_OQ>(f, one),
+            );
+            _mm256_cvttpd_epi32(c)
+        };
+        let n = out.len();
+        let mut k = 0;
+        while k + 4 <= n {
+            // SAFETY: the loads read points k..k + 4 (below x.len()), the
+            // store writes out[k..k + 4].
+            unsafe {
+                let lo = _mm256_loadu_pd(base.add(2 * k));
+                let hi = _mm256_loadu_pd(base.add(2 * k + 4));
+                let px = _mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_unpacklo_pd(lo, hi));
+                let py = _mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_unpackhi_pd(lo, hi));
+                let cx = cell(_mm256_mul_pd(_mm256_sub_pd(px, ox), ix), mx);
+                let cy = cell(_mm256_mul_pd(_mm256_sub_pd(py, oy), iy), my);
+                let c = _mm_add_epi32(_mm_mullo_epi32(cy, nx), cx);
+                _mm_storeu_si128(out.as_mut_ptr().add(k) as *mut __m128i, c);
+            }
+            k += 4;
+        }
+        cells_of_scalar(g, &x[k..], &mut out[k..]);
+    }
 }
 
 #[cfg(test)]
@@ -1826,8 +2436,8 @@ mod tests {
     }
 
     proptest! {
-        /// The dispatched pair loops (AVX-512 where the CPU has it) give the
-        /// portable loops' lane sums bit for bit, for blocks of any length
+        /// The dispatched pair loops (AVX-512 and AVX2 where the CPU has
+        /// them) give the portable loops' lane sums bit for bit, for blocks of any length
         /// (partial last group included) and every option.
         #[test]
         fn pair_loops_match_portable(
@@ -1851,9 +2461,7 @@ mod tests {
                 renormalised,
                 grad_i: Vec2::new(1.0, 2.0),
             };
-            let x = continuity_rate(&nb, &fl, &ci);
             let y = continuity_rate_portable(&nb, &fl, &ci);
-            prop_assert_eq!(x.to_bits(), y.to_bits());
             let mi = MomentumI {
                 vi: Vec2::new(0.3, -0.2),
                 rhoi: 1003.0,
@@ -1864,14 +2472,21 @@ mod tests {
                 nu,
                 eta2_nu: 1e-8,
             };
-            let a = momentum_accel(&nb, &fl, &mi);
             let b = momentum_accel_portable(&nb, &fl, &mi);
-            prop_assert_eq!((a.x.to_bits(), a.y.to_bits()), (b.x.to_bits(), b.y.to_bits()));
+            // every path this CPU has
+            for isa in paths() {
+                set_widest(isa);
+                let x = continuity_rate(&nb, &fl, &ci);
+                let a = momentum_accel(&nb, &fl, &mi);
+                set_enabled(true);
+                prop_assert_eq!(x.to_bits(), y.to_bits(), "{:?}", isa);
+                prop_assert_eq!((a.x.to_bits(), a.y.to_bits()), (b.x.to_bits(), b.y.to_bits()), "{:?}", isa);
+            }
         }
     }
 
     proptest! {
-        /// The dispatched cells (AVX-512 where the CPU has it) are the
+        /// The dispatched cells (AVX-512 and AVX2 where the CPU has them) are the
         /// scalar path's, for points inside and outside the grid, on cell
         /// edges, and not finite, and any count (partial last group).
         #[test]
@@ -1901,15 +2516,20 @@ mod tests {
                     Vec2::new(special(a, k, g.origin.x, g.inv.x), special(b, 7 - k, g.origin.y, g.inv.y))
                 })
                 .collect();
-            let (mut a, mut b) = (vec![0u32; x.len()], vec![0u32; x.len()]);
-            cells_of(g, &x, &mut a);
+            let mut b = vec![0u32; x.len()];
             cells_of_scalar(g, &x, &mut b);
-            prop_assert_eq!(a, b);
+            for isa in paths() {
+                let mut a = vec![0u32; x.len()];
+                set_widest(isa);
+                cells_of(g, &x, &mut a);
+                set_enabled(true);
+                prop_assert_eq!(&a, &b, "{:?}", isa);
+            }
         }
     }
 
     proptest! {
-        /// The dispatched path (AVX-512 where the CPU has it) keeps exactly
+        /// The dispatched paths (AVX-512 and AVX2 where the CPU has them) keep exactly
         /// the entries of the scalar path, bit for bit, for any range and
         /// any starting fill of the list.
         #[test]
@@ -1927,19 +2547,21 @@ mod tests {
             pts.push(xi);
             let s = ((pts.len() as f64 * s_frac) as usize).min(pts.len());
             let e = pts.len();
-            let mut a = NeighborList::default();
-            let mut b = NeighborList::default();
-            a.len = fill;
-            b.len = fill;
-            let na = compact(xi, &pts, s, e, r * r, &mut a);
+            let mut b = NeighborList { len: fill, ..Default::default() };
             let nb = compact_scalar(xi, &pts, s, e, r * r, &mut b);
-            prop_assert_eq!(na, nb);
-            for k in fill..na {
-                prop_assert_eq!(a.j[k], b.j[k]);
-                prop_assert_eq!(a.dx[k].to_bits(), b.dx[k].to_bits());
-                prop_assert_eq!(a.dy[k].to_bits(), b.dy[k].to_bits());
-                prop_assert_eq!(a.r2[k].to_bits(), b.r2[k].to_bits());
-                prop_assert!(a.r2[k] > 0.0 && a.r2[k] < r * r);
+            for isa in paths() {
+                let mut a = NeighborList { len: fill, ..Default::default() };
+                set_widest(isa);
+                let na = compact(xi, &pts, s, e, r * r, &mut a);
+                set_enabled(true);
+                prop_assert_eq!(na, nb, "{:?}", isa);
+                for k in fill..na {
+                    prop_assert_eq!(a.j[k], b.j[k]);
+                    prop_assert_eq!(a.dx[k].to_bits(), b.dx[k].to_bits());
+                    prop_assert_eq!(a.dy[k].to_bits(), b.dy[k].to_bits());
+                    prop_assert_eq!(a.r2[k].to_bits(), b.r2[k].to_bits());
+                    prop_assert!(a.r2[k] > 0.0 && a.r2[k] < r * r);
+                }
             }
         }
     }

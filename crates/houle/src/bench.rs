@@ -290,7 +290,7 @@ fn measure(
     })
 }
 
-/// What the machine is: CPU model, logical CPUs, load averages.
+/// What the machine is: CPU model, logical CPUs, the vector paths taken.
 fn machine() -> Value {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
@@ -305,6 +305,7 @@ fn machine() -> Value {
     json!({
         "cpu": cpu,
         "logical_cpus": cpus,
+        "simd": houle_core::simd::isa(),
         "os": std::env::consts::OS,
         "arch": std::env::consts::ARCH,
     })
@@ -384,9 +385,10 @@ pub fn main(args: BenchArgs) -> ExitCode {
     if !args.json {
         let m = machine();
         println!(
-            "houle bench: dam break (column 1 x 2 m, tank 4 x 3 m); {} ({} logical CPUs); load average at start {}",
+            "houle bench: dam break (column 1 x 2 m, tank 4 x 3 m); {} ({} logical CPUs, {} paths); load average at start {}",
             m["cpu"].as_str().unwrap_or("?"),
             m["logical_cpus"],
+            m["simd"].as_str().unwrap_or("?"),
             load_start.map_or("unknown".into(), |l| format!("{:.2}", l[0])),
         );
         println!(

@@ -1140,15 +1140,15 @@ mod tests {
         }
     }
 
-    /// The vectorised passes (AVX-512, where the CPU has it) and the
-    /// portable ones give the same simulation bit for bit: a dam break
-    /// with walls, every diffusion option, 30 steps each way. (On a CPU
-    /// without AVX-512 both runs take the portable path.)
+    /// The vectorised passes (AVX-512 and AVX2, where the CPU has them)
+    /// and the portable ones give the same simulation bit for bit: a dam
+    /// break with walls, every diffusion option, 30 steps each way. (On a
+    /// CPU with neither, both runs take the portable path.)
     #[test]
     fn vectorised_and_portable_steps_are_identical() {
         for diffusion in ["fourtakas2019", "antuono2010"] {
-            let run = |simd_on: bool| {
-                crate::simd::set_enabled(simd_on);
+            let run = |isa: crate::simd::Isa| {
+                crate::simd::set_widest(isa);
                 let mut s = crate::testing::block_on_floor((8, 12), (25, 2), 0.5, 0.4, 0.02);
                 s.material.nu = 1e-6;
                 let mut params = ParamSet::new(&PARAMS);
@@ -1170,7 +1170,10 @@ mod tests {
                     f.rho.iter().map(|r| r.to_bits()).collect::<Vec<_>>(),
                 )
             };
-            assert_eq!(run(true), run(false), "{diffusion}");
+            let portable = run(crate::simd::Isa::Portable);
+            for isa in crate::simd::paths() {
+                assert!(run(isa) == portable, "{diffusion}, {isa:?}");
+            }
         }
     }
 
