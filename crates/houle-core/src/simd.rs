@@ -776,6 +776,12 @@ pub fn block_rate(b: BlockPairs<'_>, vi: &[Vec2], v: &[Vec2], out: &mut [Real]) 
             unsafe { x86::block_rate_avx512(b, vi, v, out) };
             return;
         }
+        if avx2() {
+            // SAFETY: AVX2 is present; the function takes the slices with
+            // bounds checks, checks their lengths and the indices it reads.
+            unsafe { x86::block_rate_avx2(b, vi, v, out) };
+            return;
+        }
     }
     for ((js, gs), (o, vi)) in b.slices().zip(out.chunks_mut(SLICE).zip(vi.chunks(SLICE))) {
         assert!(js.len().is_multiple_of(SLICE));
@@ -804,6 +810,11 @@ pub fn block_apply(b: BlockPairs<'_>, ki: &[Real], kr: &[Real], out: &mut [Vec2]
         if avx512() && kr.len() < GATHER_LIMIT {
             // SAFETY: as in block_rate.
             unsafe { x86::block_apply_avx512(b, ki, kr, out) };
+            return;
+        }
+        if avx2() {
+            // SAFETY: as in block_rate.
+            unsafe { x86::block_apply_avx2(b, ki, kr, out) };
             return;
         }
     }
@@ -895,6 +906,12 @@ pub fn slice_viscous(
             // SAFETY: AVX-512F is present; the slice lengths were checked
             // and the function gathers only at indices below n.
             unsafe { x86::slice_viscous_avx512(c, p, nb, n, js, gs, ax, ay) };
+            return;
+        }
+        if avx2() {
+            // SAFETY: AVX2 is present; the slice lengths were checked and
+            // the function checks the indices it reads against n.
+            unsafe { x86::slice_viscous_avx2(c, p, nb, n, js, gs, ax, ay) };
             return;
         }
     }
@@ -2269,6 +2286,242 @@ mod x86 {
         }
         cells_of_scalar(g, &x[k..], &mut out[k..]);
     }
+
+    /// The neighbour indices of a slice's entries `k0..k0 + SLICE` (one
+    /// per particle lane) and the x and y components of their gradients,
+    /// widened exactly.
+    ///
+    /// # Safety
+    /// AVX2; `k0 + SLICE <= js.len() == gs.len()`; every index below
+    /// `bound` (checked: a panic otherwise, as on the portable path).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn slice_lanes2(
+        js: &[u32],
+        gs: &[Grad32],
+        k0: usize,
+        bound: usize,
+    ) -> ([usize; 8], D8, D8) {
+        let jk = &js[k0..k0 + SLICE];
+        let mut jl = [0; 8];
+        let mut top = 0;
+        for (o, &j) in jl.iter_mut().zip(jk) {
+            *o = j as usize;
+            top = top.max(j as usize);
+        }
+        assert!(top < bound, "neighbour {top} of {bound}");
+        // SAFETY: 8 gradients (16 f32; Grad32 is two f32, repr(C)) from
+        // k0, inside gs (the caller's contract).
+        let (lo, hi) = unsafe {
+            let p = (gs.as_ptr() as *const f32).add(2 * k0);
+            (_mm256_loadu_ps(p), _mm256_loadu_ps(p.add(8)))
+        };
+        // x0 y0 x1 y1 … -> x0 … x3 | y0 … y3, then widened
+        let split = _mm256_set_epi32(7, 5, 3, 1, 6, 4, 2, 0);
+        let (lo, hi) = (
+            _mm256_permutevar8x32_ps(lo, split),
+            _mm256_permutevar8x32_ps(hi, split),
+        );
+        let gx = D8(
+            _mm256_cvtps_pd(_mm256_castps256_ps128(lo)),
+            _mm256_cvtps_pd(_mm256_castps256_ps128(hi)),
+        );
+        let gy = D8(
+            _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(lo)),
+            _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(hi)),
+        );
+        (jl, gx, gy)
+    }
+
+    /// [`block_rate`](super::block_rate) with AVX2: a slice's 8 particles
+    /// in the 8 lanes, the operations of `block_rate_avx512`.
+    ///
+    /// # Safety
+    /// AVX2; as [`block_rate_avx512`].
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn block_rate_avx2(
+        b: BlockPairs<'_>,
+        vi: &[Vec2],
+        v: &[Vec2],
+        out: &mut [Real],
+    ) {
+        let vp = v.as_ptr() as *const f64;
+        for ((js, gs), (o, vi)) in b.slices().zip(out.chunks_mut(SLICE).zip(vi.chunks(SLICE))) {
+            assert!(js.len().is_multiple_of(SLICE) && gs.len() == js.len());
+            let mut vv = [Vec2::ZERO; SLICE];
+            vv[..vi.len()].copy_from_slice(vi);
+            let iota = [0, 1, 2, 3, 4, 5, 6, 7];
+            // SAFETY: vv holds 8 pairs of f64.
+            let (vix, viy) = unsafe { fetch8_xy(vv.as_ptr() as *const f64, &iota) };
+            let mut acc = set8(0.0);
+            for k0 in (0..js.len()).step_by(SLICE) {
+                // SAFETY: k0 + SLICE <= js.len() (a multiple of SLICE); the
+                // indices are below v.len() (checked), v holding 2 f64 per
+                // index.
+                unsafe {
+                    let (jl, gx, gy) = slice_lanes2(js, gs, k0, v.len());
+                    let (vjx, vjy) = fetch8_xy(vp, &jl);
+                    acc = add8(
+                        acc,
+                        add8(mul8(sub8(vix, vjx), gx), mul8(sub8(viy, vjy), gy)),
+                    );
+                }
+            }
+            o.copy_from_slice(&lanes8(acc)[..o.len()]);
+        }
+    }
+
+    /// [`block_apply`](super::block_apply) with AVX2, as
+    /// [`block_rate_avx2`].
+    ///
+    /// # Safety
+    /// As [`block_rate_avx2`] (`ki` in place of `vi`).
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn block_apply_avx2(
+        b: BlockPairs<'_>,
+        ki: &[Real],
+        kr: &[Real],
+        out: &mut [Vec2],
+    ) {
+        for ((js, gs), (o, ki)) in b.slices().zip(out.chunks_mut(SLICE).zip(ki.chunks(SLICE))) {
+            assert!(js.len().is_multiple_of(SLICE) && gs.len() == js.len());
+            let mut kk = [0.0; SLICE];
+            kk[..ki.len()].copy_from_slice(ki);
+            // SAFETY: kk holds 8 f64.
+            let kiv = unsafe {
+                D8(
+                    _mm256_loadu_pd(kk.as_ptr()),
+                    _mm256_loadu_pd(kk.as_ptr().add(4)),
+                )
+            };
+            let (mut ax, mut ay) = (set8(0.0), set8(0.0));
+            for k0 in (0..js.len()).step_by(SLICE) {
+                // SAFETY: as in block_rate_avx2.
+                unsafe {
+                    let (jl, gx, gy) = slice_lanes2(js, gs, k0, kr.len());
+                    let s = add8(kiv, fetch8(kr.as_ptr(), &jl));
+                    ax = add8(ax, mul8(gx, s));
+                    ay = add8(ay, mul8(gy, s));
+                }
+            }
+            let (rx, ry) = (lanes8(ax), lanes8(ay));
+            for (l, o) in o.iter_mut().enumerate() {
+                *o = Vec2::new(rx[l], ry[l]);
+            }
+        }
+    }
+
+    /// `b` where `m` is set, `a` elsewhere.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn blend8(a: D8, b: D8, m: D8) -> D8 {
+        D8(
+            _mm256_blendv_pd(a.0, b.0, m.0),
+            _mm256_blendv_pd(a.1, b.1, m.1),
+        )
+    }
+
+    /// The lanes where `a < b` (ordered, quiet).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn lt8(a: D8, b: D8) -> D8 {
+        D8(
+            _mm256_cmp_pd::<_CMP_LT_OQ>(a.0, b.0),
+            _mm256_cmp_pd::<_CMP_LT_OQ>(a.1, b.1),
+        )
+    }
+
+    /// [`slice_viscous`](super::slice_viscous) with AVX2: the operations
+    /// of `slice_viscous_avx512`, the masked updates as blends.
+    ///
+    /// # Safety
+    /// AVX2; `js.len() == gs.len()`, a multiple of `SLICE`; `n` at most
+    /// the length of every neighbour array.
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) unsafe fn slice_viscous_avx2(
+        c: &Viscous,
+        p: &SliceParticles,
+        nb: &SliceNeighbours<'_>,
+        n: usize,
+        js: &[u32],
+        gs: &[Grad32],
+        ax: &mut [Real; SLICE],
+        ay: &mut [Real; SLICE],
+    ) {
+        let iota = [0, 1, 2, 3, 4, 5, 6, 7];
+        let ld = |a: &[Real; SLICE]| {
+            // SAFETY: a holds 8 f64.
+            unsafe {
+                D8(
+                    _mm256_loadu_pd(a.as_ptr()),
+                    _mm256_loadu_pd(a.as_ptr().add(4)),
+                )
+            }
+        };
+        // SAFETY: the arrays of p hold 8 pairs of f64.
+        let ((xix, xiy), (vix, viy)) = unsafe {
+            (
+                fetch8_xy(p.x.as_ptr() as *const f64, &iota),
+                fetch8_xy(p.v.as_ptr() as *const f64, &iota),
+            )
+        };
+        let rhoi = ld(&p.rho);
+        let (mut sx, mut sy) = (ld(ax), ld(ay));
+        let (xp, vp) = (nb.x.as_ptr() as *const f64, nb.v.as_ptr() as *const f64);
+        let set = set8;
+        let (zero, half) = (set(0.0), set(0.5));
+        let (pi_c, eta2, nu, eta2_nu) = (set(c.pi), set(c.eta2), set(c.nu), set(c.eta2_nu));
+        let (visc, lam) = (c.pi != 0.0, c.nu > 0.0);
+        for k0 in (0..js.len()).step_by(SLICE) {
+            // SAFETY: k0 + SLICE <= js.len(); the indices are below n
+            // (checked), the position and velocity arrays holding 2 f64
+            // per index.
+            unsafe {
+                let (jl, gx, gy) = slice_lanes2(js, gs, k0, n);
+                let (xjx, xjy) = fetch8_xy(xp, &jl);
+                let (vjx, vjy) = fetch8_xy(vp, &jl);
+                let rhoj = match nb.rho {
+                    Some(r) => fetch8(r.as_ptr(), &jl),
+                    None => rhoi,
+                };
+                let mut dx = sub8(xix, xjx);
+                if let Some(per) = nb.period {
+                    let (l, hl, nhl) = (set(per), set(0.5 * per), set(-0.5 * per));
+                    let above = lt8(hl, dx);
+                    let below = lt8(dx, nhl);
+                    let below = D8(
+                        _mm256_andnot_pd(above.0, below.0),
+                        _mm256_andnot_pd(above.1, below.1),
+                    );
+                    dx = blend8(dx, sub8(dx, l), above);
+                    dx = blend8(dx, add8(dx, l), below);
+                }
+                let dy = sub8(xiy, xjy);
+                let vx = sub8(vix, vjx);
+                let vy = sub8(viy, vjy);
+                let r2 = add8(mul8(dx, dx), mul8(dy, dy));
+                let vr = add8(mul8(vx, dx), mul8(vy, dy));
+                let rs = add8(rhoi, rhoj);
+                if visc {
+                    let approach = lt8(vr, zero);
+                    let den = mul8(add8(r2, eta2), mul8(half, rs));
+                    let pi = div8(mul8(pi_c, vr), den);
+                    sx = blend8(sx, sub8(sx, mul8(gx, pi)), approach);
+                    sy = blend8(sy, sub8(sy, mul8(gy, pi)), approach);
+                }
+                if lam {
+                    let xg = add8(mul8(dx, gx), mul8(dy, gy));
+                    let den = mul8(mul8(rhoi, rhoj), add8(r2, eta2_nu));
+                    let f = div8(mul8(mul8(nu, rs), xg), den);
+                    sx = add8(sx, mul8(vx, f));
+                    sy = add8(sy, mul8(vy, f));
+                }
+            }
+        }
+        *ax = lanes8(sx);
+        *ay = lanes8(sy);
+    }
 }
 
 #[cfg(test)]
@@ -2310,8 +2563,8 @@ mod tests {
     }
 
     proptest! {
-        /// The dispatched pair-cache block sums equal the portable ones bit
-        /// for bit, for lists of any length (empty ones, partial last
+        /// The dispatched pair-cache block sums (AVX-512 and AVX2 where the
+        /// CPU has them) equal the portable ones bit for bit, for lists of any length (empty ones, partial last
         /// slices and padding included).
         #[test]
         fn pair_cache_sums_match_portable(
@@ -2344,19 +2597,26 @@ mod tests {
             let m = segs.len();
             let vi: Vec<Vec2> = (0..m).map(|l| Vec2::new(0.1 * l as Real, -0.4)).collect();
             let ki: Vec<Real> = (0..m).map(|l| 3.0 + l as Real).collect();
-            let run = |on: bool| {
-                set_enabled(on);
+            let run = |isa: Isa| {
+                set_widest(isa);
                 let (mut r, mut p) = (vec![0.0; m], vec![Vec2::ZERO; m]);
                 block_rate(b, &vi, &v, &mut r);
                 block_apply(b, &ki, &a[1], &mut p);
                 set_enabled(true);
                 (r, p)
             };
-            let ((x, p), (y, q)) = (run(true), run(false));
+            let (y, q) = run(Isa::Portable);
+            // every path this CPU has
+            for isa in paths() {
+                let (x, p) = run(isa);
+                for l in 0..m {
+                    prop_assert_eq!(x[l].to_bits(), y[l].to_bits(), "{:?}", isa);
+                    prop_assert_eq!((p[l].x.to_bits(), p[l].y.to_bits()), (q[l].x.to_bits(), q[l].y.to_bits()), "{:?}", isa);
+                }
+            }
+            let (x, p) = (y, q);
             let mut first = 0;
             for l in 0..m {
-                prop_assert_eq!(x[l].to_bits(), y[l].to_bits());
-                prop_assert_eq!((p[l].x.to_bits(), p[l].y.to_bits()), (q[l].x.to_bits(), q[l].y.to_bits()));
                 // each sum is that of its own list in order, the padding
                 // adding nothing
                 let (mut r, mut ax, mut ay) = (0.0, 0.0, 0.0);
@@ -2409,16 +2669,21 @@ mod tests {
             }
             let side = SliceNeighbours { x: &x, v: &v, rho: if fluid { Some(&a[0]) } else { None }, period };
             let c = Viscous { pi, eta2: 1e-6, nu, eta2_nu: 1e-8 };
-            let run = |on: bool| {
-                set_enabled(on);
+            let run = |isa: Isa| {
+                set_widest(isa);
                 let (mut ax, mut ay) = ([0.5; SLICE], [-9.81; SLICE]);
                 slice_viscous(&c, &p, &side, (&j, &gs), (&mut ax, &mut ay));
                 set_enabled(true);
                 (ax, ay)
             };
-            let (x1, x2) = (run(true), run(false));
-            prop_assert_eq!(x1.0.map(Real::to_bits), x2.0.map(Real::to_bits));
-            prop_assert_eq!(x1.1.map(Real::to_bits), x2.1.map(Real::to_bits));
+            let x2 = run(Isa::Portable);
+            // every path this CPU has
+            for isa in paths() {
+                let x1 = run(isa);
+                prop_assert_eq!(x1.0.map(Real::to_bits), x2.0.map(Real::to_bits), "{:?}", isa);
+                prop_assert_eq!(x1.1.map(Real::to_bits), x2.1.map(Real::to_bits), "{:?}", isa);
+            }
+            let x1 = x2;
             // the padding leaves a lane's sum that of its own pairs
             let mut first = 0;
             for (l, &cnt) in counts.iter().enumerate() {
