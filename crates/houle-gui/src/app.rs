@@ -145,6 +145,9 @@ pub struct Bench {
     pub ui: Vec<f64>,
     /// Particles in the measured frames.
     pub particles: usize,
+    /// The serial and simulated time of the simulation frame drawn in
+    /// each measured frame.
+    pub serials: Vec<(u64, f64)>,
 }
 
 impl Bench {
@@ -157,14 +160,24 @@ impl Bench {
         let q = |f: f64| v.get(((n - 1) as f64 * f) as usize).copied().unwrap_or(0.0);
         let mean_of = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
         let (mesh, ui) = (mean_of(&self.mesh), mean_of(&self.ui));
+        // new pictures of the simulation a second: the frames drawn that
+        // show a simulation frame the one before did not
+        let fresh = self.serials.windows(2).filter(|w| w[0].0 != w[1].0).count();
+        let span = mean * self.serials.len().saturating_sub(1) as f64;
+        let simulated = match (self.serials.first(), self.serials.last()) {
+            (Some(a), Some(b)) => b.1 - a.1,
+            _ => 0.0,
+        };
         format!(
-            "bench: {} particles, {} frames: frame time mean {:.1} ms, median {:.1} ms, p95 {:.1} ms ({:.1} fps); UI layout {:.1} ms, of which mesh build {:.2} ms",
+            "bench: {} particles, {} frames: frame time mean {:.1} ms, median {:.1} ms, p95 {:.1} ms ({:.1} fps); {:.1} new simulation pictures a second, {:.4} simulated seconds a second; UI layout {:.1} ms, of which mesh build {:.2} ms",
             self.particles,
             v.len(),
             mean * 1e3,
             q(0.5) * 1e3,
             q(0.95) * 1e3,
             1.0 / mean.max(1e-9),
+            fresh as f64 / span.max(1e-9),
+            simulated / span.max(1e-9),
             ui * 1e3,
             mesh * 1e3
         )
@@ -454,6 +467,8 @@ impl SandboxApp {
             && !self.bench_done
         {
             b.ui.push(layout);
+            b.serials
+                .push(self.frame.as_ref().map_or((0, 0.0), |f| (f.serial, f.time)));
         }
         // Repaint when the simulation publishes a frame (it wakes the window)
         // or on input; while a tool is held, every frame, so that it keeps
@@ -478,6 +493,8 @@ impl SandboxApp {
             b.mesh.drain(..k);
             let k = b.ui.len().saturating_sub(b.frames);
             b.ui.drain(..k);
+            let k = b.serials.len().saturating_sub(b.frames);
+            b.serials.drain(..k);
             println!("{}", b.summary());
             self.bench_done = true;
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);

@@ -28,8 +28,12 @@ use std::time::{Duration, Instant};
 
 /// Most simulation frames per wall-clock second when not at max speed.
 pub const MAX_FPS: f64 = 60.0;
-/// An intermediate frame is published this often while a long frame runs.
-pub const PUBLISH_EVERY: Duration = Duration::from_millis(100);
+/// An intermediate frame is published this often while a long frame runs
+/// (at the first step that ends after it): at the pace of [`MAX_FPS`], so
+/// that a scene whose steps take up to a thirtieth of a second still shows
+/// 30 new pictures a second (100k particles on 2 cores: about 28 with the
+/// window redrawn at 52 fps under a software renderer, which takes a core).
+pub const PUBLISH_EVERY: Duration = Duration::from_millis(16);
 /// Simulated time between two checkpoints of the last good state (s).
 pub const CHECKPOINT_EVERY: Real = 0.25;
 /// Relaxation rate of the drag brush (1/s).
