@@ -397,25 +397,13 @@ impl Wcsph {
             std::mem::take(&mut fluid.rho),
             std::mem::take(&mut fluid.p),
         );
-        // what the walls' part reads (no fluid density)
-        let walls = PassCtx {
+        let walls = PassCtx::continuity_walls(
             c,
-            // ρ^H_ij = ρ0 g·x_ij / c0² (Fourtakas et al. 2019)
-            hydro: c.hydro.map(|g| g * (c.rho0 / (c.c0 * c.c0))),
-            body: Vec2::ZERO,
-            x: &fluid.x,
-            base: 0,
-            v: &fluid.v,
-            rho: &[],
-            p: &[],
-            m: &fluid.m,
-            inv_rho: &[],
-            grad_rho: &[],
-            b: boundary,
-            grid,
-            bgrid,
+            (&fluid.x, &fluid.v, &fluid.m),
+            boundary,
+            (grid, bgrid),
             domain,
-        };
+        );
         {
             let all = PassCtx {
                 rho: &rho,
@@ -682,7 +670,36 @@ struct PassCtx<'a> {
     domain: &'a Domain,
 }
 
-impl PassCtx<'_> {
+impl<'a> PassCtx<'a> {
+    /// What the walls' part of the continuity pass reads: the fluid's
+    /// positions, velocities and masses `(x, v, m)`, no fluid density.
+    fn continuity_walls(
+        c: Coeffs,
+        (x, v, m): (&'a [Vec2], &'a [Vec2], &'a [Real]),
+        b: &'a Boundary,
+        (grid, bgrid): (&'a Grid, &'a Grid),
+        domain: &'a Domain,
+    ) -> Self {
+        PassCtx {
+            c,
+            // ρ^H_ij = ρ0 g·x_ij / c0² (Fourtakas et al. 2019)
+            hydro: c.hydro.map(|g| g * (c.rho0 / (c.c0 * c.c0))),
+            body: Vec2::ZERO,
+            x,
+            base: 0,
+            v,
+            rho: &[],
+            p: &[],
+            m,
+            inv_rho: &[],
+            grad_rho: &[],
+            b,
+            grid,
+            bgrid,
+            domain,
+        }
+    }
+
     /// The fluid view and the continuity loop's data of particle `i`.
     #[inline(always)]
     fn continuity_i(&self, i: usize) -> (simd::FluidView<'_>, simd::ContinuityI) {

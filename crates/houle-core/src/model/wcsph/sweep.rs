@@ -476,23 +476,13 @@ impl Wcsph {
             material,
             ..
         } = s;
-        let walls = PassCtx {
+        let walls = PassCtx::continuity_walls(
             c,
-            hydro: c.hydro.map(|g| g * (c.rho0 / (c.c0 * c.c0))),
-            body: Vec2::ZERO,
-            x: &fluid.x,
-            base: 0,
-            v: &fluid.v,
-            rho: &[],
-            p: &[],
-            m: &fluid.m,
-            inv_rho: &[],
-            grad_rho: &[],
-            b: boundary,
-            grid,
-            bgrid,
+            (&fluid.x, &fluid.v, &fluid.m),
+            boundary,
+            (grid, bgrid),
             domain,
-        };
+        );
         let all = PassCtx {
             body,
             grad_rho: if c.renormalised { grad_rho } else { &[] },
