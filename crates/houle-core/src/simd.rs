@@ -305,37 +305,35 @@ fn has_avx2() -> bool {
         && std::arch::is_x86_feature_detected!("popcnt")
 }
 
+/// The widest path the CPU has (an [`Isa`] as u8), or `u8::MAX` before
+/// the first call of [`path`].
+static DETECTED: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(u8::MAX);
+
+/// The path taken: the widest the CPU has and the tests allow (one load
+/// of each once detected; the passes ask for every particle).
 #[inline]
-fn widest() -> u8 {
-    WIDEST.load(std::sync::atomic::Ordering::Relaxed)
+fn path() -> u8 {
+    use std::sync::atomic::Ordering::Relaxed;
+    let mut d = DETECTED.load(Relaxed);
+    if d == u8::MAX {
+        d = paths().last().map_or(0, |&isa| isa as u8);
+        DETECTED.store(d, Relaxed);
+    }
+    d.min(WIDEST.load(Relaxed))
 }
 
-/// Whether the AVX-512 paths are used: the CPU has AVX-512F (detected
-/// once; the standard library caches the answer) and they are allowed.
+/// Whether the AVX-512 paths are used: the CPU has AVX-512F and they are
+/// allowed.
 #[inline]
 pub fn avx512() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        widest() >= Isa::Avx512 as u8 && std::arch::is_x86_feature_detected!("avx512f")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    path() == Isa::Avx512 as u8
 }
 
 /// Whether the AVX2 paths are used: the AVX-512 ones are not, the CPU has
 /// AVX2, FMA, POPCNT, BMI1, BMI2 and LZCNT, and they are allowed.
 #[inline]
 pub fn avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        widest() >= Isa::Avx2 as u8 && !avx512() && has_avx2()
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    path() == Isa::Avx2 as u8
 }
 
 /// The widest vector extension the paths use on this CPU, for reports.

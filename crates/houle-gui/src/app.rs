@@ -226,6 +226,10 @@ pub struct SandboxApp {
     record_no: u32,
     fps: f64,
     frame_times: std::collections::VecDeque<Instant>,
+    /// New simulation pictures drawn in the last second, and when each
+    /// came (with its serial).
+    pictures_fps: f64,
+    picture_times: std::collections::VecDeque<(Instant, u64)>,
     layout_ms: f64,
     last_frame_at: Option<Instant>,
     canvas: Rect,
@@ -298,6 +302,8 @@ impl SandboxApp {
             shot_no: 0,
             record_no: 0,
             fps: 0.0,
+            pictures_fps: 0.0,
+            picture_times: Default::default(),
             frame_times: Default::default(),
             layout_ms: 0.0,
             last_frame_at: None,
@@ -426,6 +432,19 @@ impl SandboxApp {
         }
         self.last_frame_at = Some(now);
         self.poll();
+        if let Some(serial) = self.frame.as_ref().map(|f| f.serial)
+            && self.picture_times.back().is_none_or(|&(_, s)| s != serial)
+        {
+            self.picture_times.push_back((now, serial));
+        }
+        while self
+            .picture_times
+            .front()
+            .is_some_and(|(t, _)| (now - *t).as_secs_f64() > 1.0)
+        {
+            self.picture_times.pop_front();
+        }
+        self.pictures_fps = self.picture_times.len() as f64;
         if self.texture.is_none() {
             self.texture = Some(view::disc_texture(&ctx));
         }
@@ -1149,6 +1168,10 @@ impl SandboxApp {
                 ui.label("window")
                     .on_hover_text("frames drawn in the last second (the window repaints on input and on each simulation frame), and the time to lay one out");
                 ui.label(num(self.fps, &|x| format!("{x:.0} frames/s")));
+                ui.end_row();
+                ui.label("pictures")
+                    .on_hover_text("new pictures of the simulation drawn in the last second (a long simulation frame shows intermediate ones)");
+                ui.label(num(self.pictures_fps, &|x| format!("{x:.0} /s")));
                 ui.end_row();
                 ui.label("UI layout");
                 ui.label(num(self.layout_ms, &|x| format!("{x:.1} ms/frame")));
