@@ -2031,6 +2031,7 @@ mod x86 {
         );
         let (ach, eta2, nu, eta2_nu) = (set(c.alpha_c0_h), set(c.eta2), set(c.nu), set(c.eta2_nu));
         let (zero, two) = (set(0.0), set(2.0));
+        let inviscid = c.nu == 0.0;
         let v = fl.v.as_ptr() as *const f64;
         let (mut ax, mut ay) = (zero, zero);
         let mut k0 = 0;
@@ -2059,10 +2060,16 @@ mod x86 {
                     mul8(add8(r2, eta2), add8(rhoi, rhoj)),
                 );
                 let sc = mul8(sub8(mul8(add8(p_i, pj), mul8(inv_i, inv_j)), pi_ij), fw);
-                let lam = div8(
-                    mul8(mul8(nu, add8(inv_i, inv_j)), mul8(r2, fw)),
-                    add8(r2, eta2_nu),
-                );
+                let lam = mul8(mul8(nu, add8(inv_i, inv_j)), mul8(r2, fw));
+                // without viscosity the numerator is ±0 (or NaN), and
+                // dividing it by r² + η² (positive: r² > 0 in a used lane)
+                // returns it unchanged: the division is skipped, the
+                // result the same bit for bit
+                let lam = if inviscid {
+                    lam
+                } else {
+                    div8(lam, add8(r2, eta2_nu))
+                };
                 let tx = sub8(mul8(lam, vx), mul8(sc, dx));
                 let ty = sub8(mul8(lam, vy), mul8(sc, dy));
                 let mj = fetch8(fl.m.as_ptr(), &jl);
