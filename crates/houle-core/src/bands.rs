@@ -19,7 +19,7 @@
 //!   pair of rows behind them.
 //!
 //! Where two bands meet (at an even row `b`), the calls that read or write
-//! across the seam wait until every band is done ([`seam_ops`]): the
+//! across the seam wait until every band is done ([`seam`]): the
 //! continuity call `b − 1`, the updates of rows `b − 1` and `b`, and the
 //! momentum calls `b − 3 … b + 1`. The seams are far enough apart (bands
 //! of at least [`MIN_BAND`] rows) to run in parallel too.
