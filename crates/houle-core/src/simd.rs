@@ -338,36 +338,11 @@ pub fn avx2() -> bool {
 
 /// The widest vector extension the paths use on this CPU, for reports.
 pub fn isa() -> &'static str {
-    if avx512() {
-        "avx512"
-    } else if avx2() {
-        "avx2"
-    } else {
-        "portable"
+    match path() {
+        2 => "avx512",
+        1 => "avx2",
+        _ => "portable",
     }
-}
-
-/// Run `f` inside a function compiled for AVX-512, or for AVX2 where the
-/// CPU has that and not AVX-512: `f` is inlined there, so the compiler
-/// vectorises its loops (square roots, divisions) 8 or 4 lanes wide
-/// instead of SSE2's 2. Fused multiply-adds are never formed without an
-/// explicit call, so the results are those of the portable build, bit for
-/// bit.
-#[inline(always)]
-pub fn dispatch<R>(f: impl FnOnce() -> R) -> R {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if avx512() {
-            // SAFETY: AVX-512F was detected on this CPU just above.
-            return unsafe { x86::run_avx512(f) };
-        }
-        if avx2() {
-            // SAFETY: AVX2 and the rest of run_avx2's features were
-            // detected on this CPU just above.
-            return unsafe { x86::run_avx2(f) };
-        }
-    }
-    f()
 }
 
 /// Lanes of the partial sums of the fluid–fluid pair loops: 8 f64, one
@@ -951,8 +926,10 @@ pub fn slice_viscous(
 /// Define a function three times, from one body: compiled for AVX-512
 /// (called where [`avx512`] says the CPU has it), for AVX2 (where [`avx2`]
 /// does) and for the portable target. The closures in the body inherit
-/// the target features, so their loops are vectorised for them too;
-/// results are bit-identical (see [`dispatch`]).
+/// the target features, so their loops are vectorised for them too
+/// (square roots, divisions 8 or 4 lanes wide instead of SSE2's 2).
+/// Fused multiply-adds are never formed without an explicit call, so the
+/// results are those of the portable build, bit for bit.
 ///
 /// ```text
 /// simd::multiversion! {
@@ -997,28 +974,6 @@ pub(crate) use multiversion;
 mod x86 {
     use super::*;
     use std::arch::x86_64::*;
-
-    /// `f()`, compiled for AVX-512 (with the bit-manipulation extensions
-    /// every AVX-512 CPU has).
-    ///
-    /// # Safety
-    /// The CPU must support AVX-512F.
-    #[target_feature(enable = "avx512f,avx2,fma,popcnt,bmi1,bmi2,lzcnt")]
-    #[inline]
-    pub(super) unsafe fn run_avx512<R>(f: impl FnOnce() -> R) -> R {
-        f()
-    }
-
-    /// `f()`, compiled for AVX2 with FMA and the bit-manipulation
-    /// extensions.
-    ///
-    /// # Safety
-    /// The CPU must support AVX2, FMA, POPCNT, BMI1, BMI2 and LZCNT.
-    #[target_feature(enable = "avx2,fma,popcnt,bmi1,bmi2,lzcnt")]
-    #[inline]
-    pub(super) unsafe fn run_avx2<R>(f: impl FnOnce() -> R) -> R {
-        f()
-    }
 
     /// 8 lanes of `src[j]` for the block's indices from `k0`, lanes
     /// `mask` only (the others 0).
@@ -1919,6 +1874,19 @@ mod x86 {
         }
     }
 
+    /// The 8 lanes of an array.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn load_arr8(a: &[Real; 8]) -> D8 {
+        // SAFETY: a holds 8 f64.
+        unsafe {
+            D8(
+                _mm256_loadu_pd(a.as_ptr()),
+                _mm256_loadu_pd(a.as_ptr().add(4)),
+            )
+        }
+    }
+
     /// [`lane_sum`](super::lane_sum) of the 8 lanes, as `lanes_total`.
     #[target_feature(enable = "avx2")]
     #[inline]
@@ -2392,13 +2360,7 @@ mod x86 {
             assert!(js.len().is_multiple_of(SLICE) && gs.len() == js.len());
             let mut kk = [0.0; SLICE];
             kk[..ki.len()].copy_from_slice(ki);
-            // SAFETY: kk holds 8 f64.
-            let kiv = unsafe {
-                D8(
-                    _mm256_loadu_pd(kk.as_ptr()),
-                    _mm256_loadu_pd(kk.as_ptr().add(4)),
-                )
-            };
+            let kiv = load_arr8(&kk);
             let (mut ax, mut ay) = (set8(0.0), set8(0.0));
             for k0 in (0..js.len()).step_by(SLICE) {
                 // SAFETY: as in block_rate_avx2.
@@ -2455,15 +2417,6 @@ mod x86 {
         ay: &mut [Real; SLICE],
     ) {
         let iota = [0, 1, 2, 3, 4, 5, 6, 7];
-        let ld = |a: &[Real; SLICE]| {
-            // SAFETY: a holds 8 f64.
-            unsafe {
-                D8(
-                    _mm256_loadu_pd(a.as_ptr()),
-                    _mm256_loadu_pd(a.as_ptr().add(4)),
-                )
-            }
-        };
         // SAFETY: the arrays of p hold 8 pairs of f64.
         let ((xix, xiy), (vix, viy)) = unsafe {
             (
@@ -2471,8 +2424,8 @@ mod x86 {
                 fetch8_xy(p.v.as_ptr() as *const f64, &iota),
             )
         };
-        let rhoi = ld(&p.rho);
-        let (mut sx, mut sy) = (ld(ax), ld(ay));
+        let rhoi = load_arr8(&p.rho);
+        let (mut sx, mut sy) = (load_arr8(ax), load_arr8(ay));
         let (xp, vp) = (nb.x.as_ptr() as *const f64, nb.v.as_ptr() as *const f64);
         let set = set8;
         let (zero, half) = (set(0.0), set(0.5));

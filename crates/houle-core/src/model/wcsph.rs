@@ -1159,8 +1159,8 @@ mod tests {
 
     /// The vectorised passes (AVX-512 and AVX2, where the CPU has them)
     /// and the portable ones give the same simulation bit for bit: a dam
-    /// break with walls, every diffusion option, 30 steps each way. (On a
-    /// CPU with neither, both runs take the portable path.)
+    /// break with walls, every diffusion option, 30 steps each way. (A CPU
+    /// with neither has nothing to compare.)
     #[test]
     fn vectorised_and_portable_steps_are_identical() {
         for diffusion in ["fourtakas2019", "antuono2010"] {
@@ -1188,7 +1188,8 @@ mod tests {
                 )
             };
             let portable = run(crate::simd::Isa::Portable);
-            for isa in crate::simd::paths() {
+            // the vectorised paths this CPU has
+            for isa in crate::simd::paths().into_iter().skip(1) {
                 assert!(run(isa) == portable, "{diffusion}, {isa:?}");
             }
         }
