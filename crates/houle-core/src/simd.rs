@@ -345,6 +345,24 @@ pub fn isa() -> &'static str {
     }
 }
 
+/// `out[l] = x[l]·x[l] + y[l]·y[l]` (no FMA, as the sift computes r²),
+/// 4 lanes at a time where the CPU has AVX2: the compiler leaves this
+/// loop scalar.
+#[inline(always)]
+pub fn squares8(x: &[Real; 8], y: &[Real; 8], out: &mut [Real; 8]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if path() >= Isa::Avx2 as u8 {
+            // SAFETY: AVX2 is present (the AVX-512 paths imply it).
+            unsafe { x86::squares8(x, y, out) };
+            return;
+        }
+    }
+    for ((o, a), b) in out.iter_mut().zip(x).zip(y) {
+        *o = a * a + b * b;
+    }
+}
+
 /// Lanes of the partial sums of the fluid–fluid pair loops: 8 f64, one
 /// AVX-512 register. Lane `l` sums the entries `k ≡ l (mod LANES)` of a
 /// block, and [`lane_sum`] adds the lanes in a fixed order: the same sums on
@@ -1896,6 +1914,22 @@ mod x86 {
         _mm_cvtsd_f64(_mm_add_sd(t, _mm_unpackhi_pd(t, t)))
     }
 
+    /// [`squares8`](super::squares8) with AVX2.
+    ///
+    /// # Safety
+    /// AVX2.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub(super) unsafe fn squares8(x: &[f64; 8], y: &[f64; 8], out: &mut [f64; 8]) {
+        let (x, y) = (load_arr8(x), load_arr8(y));
+        let r2 = add8(mul8(x, x), mul8(y, y));
+        // SAFETY: out holds 8 f64.
+        unsafe {
+            _mm256_storeu_pd(out.as_mut_ptr(), r2.0);
+            _mm256_storeu_pd(out.as_mut_ptr().add(4), r2.1);
+        }
+    }
+
     /// The lanes of `a` as an array.
     #[target_feature(enable = "avx2")]
     #[inline]
@@ -1907,6 +1941,72 @@ mod x86 {
             _mm256_storeu_pd(out.as_mut_ptr().add(4), a.1);
         }
         out
+    }
+
+    /// `out[j − base] += e[l]` for the block's entries `k0 + l`, `l <
+    /// cnt` (the mirror of a continuity group).
+    ///
+    /// # Safety
+    /// `k0 + cnt <= nb.len`, and every index of the block lies in the
+    /// mirror's window (checked by `Mirror::check`).
+    #[inline(always)]
+    unsafe fn mirror_add(
+        m: &mut Mirror<'_, Real>,
+        nb: &NeighborList,
+        k0: usize,
+        cnt: usize,
+        e: &[f64; 8],
+    ) {
+        let o = m.out.as_mut_ptr();
+        for (l, e) in e.iter().enumerate().take(cnt) {
+            // SAFETY: per the function's contract.
+            unsafe {
+                let j = *nb.j.get_unchecked(k0 + l) as usize - m.base;
+                *o.add(j) += e;
+            }
+        }
+    }
+
+    /// `out[j − base] −= (ex[l], ey[l])` for the block's entries `k0 + l`,
+    /// `l < cnt`, both components in one 2-lane operation (the mirror of
+    /// a momentum group: the same subtractions as component by
+    /// component).
+    ///
+    /// # Safety
+    /// AVX2; as [`mirror_add`].
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn mirror_sub_xy(
+        m: &mut Mirror<'_, Vec2>,
+        nb: &NeighborList,
+        k0: usize,
+        cnt: usize,
+        ex: D8,
+        ey: D8,
+    ) {
+        // (x, y) of lane l: unpacklo gives lanes 0 and 2 of a half,
+        // unpackhi lanes 1 and 3
+        let pairs = |x: __m256d, y: __m256d| {
+            let (lo, hi) = (_mm256_unpacklo_pd(x, y), _mm256_unpackhi_pd(x, y));
+            [
+                _mm256_castpd256_pd128(lo),
+                _mm256_castpd256_pd128(hi),
+                _mm256_extractf128_pd::<1>(lo),
+                _mm256_extractf128_pd::<1>(hi),
+            ]
+        };
+        let (p0, p1) = (pairs(ex.0, ey.0), pairs(ex.1, ey.1));
+        let all = [p0[0], p0[1], p0[2], p0[3], p1[0], p1[1], p1[2], p1[3]];
+        // `Vec2` (glam's DVec2) is two f64, x then y
+        let o = m.out.as_mut_ptr() as *mut f64;
+        for (l, e) in all.iter().enumerate().take(cnt) {
+            // SAFETY: per the function's contract.
+            unsafe {
+                let j = *nb.j.get_unchecked(k0 + l) as usize - m.base;
+                let at = o.add(2 * j);
+                _mm_storeu_pd(at, _mm_sub_pd(_mm_loadu_pd(at), *e));
+            }
+        }
     }
 
     /// [`continuity_sum`](super::continuity_sum) with AVX2: the terms of
@@ -1965,11 +2065,12 @@ mod x86 {
                 let d = mul8(mj, add8(a, mul8(b, inv_j)));
                 acc = add8(acc, and8(mask, d));
                 if let Some(m) = &mut mirror {
-                    let (a, b) = (lanes8(a), lanes8(b));
-                    for l in 0..cnt {
-                        let j = nb.j[k0 + l] as usize;
-                        m.out[j - m.base] += m.pi.mi * (a[l] - b[l] * m.pi.inv_i);
-                    }
+                    // m_i (A − B/ρ_i) in the vector lanes (the same
+                    // operations as lane by lane), then added one lane at
+                    // a time
+                    let (mi, inv_i) = (set(m.pi.mi), set(m.pi.inv_i));
+                    let e = lanes8(mul8(mi, sub8(a, mul8(b, inv_i))));
+                    mirror_add(m, nb, k0, cnt, &e);
                 }
             }
             k0 += 8;
@@ -2044,13 +2145,8 @@ mod x86 {
                 ax = add8(ax, and8(mask, mul8(mj, tx)));
                 ay = add8(ay, and8(mask, mul8(mj, ty)));
                 if let Some(m) = &mut mirror {
-                    let (tx, ty) = (lanes8(tx), lanes8(ty));
-                    for l in 0..cnt {
-                        let j = nb.j[k0 + l] as usize;
-                        let o = &mut m.out[j - m.base];
-                        o.x -= m.pi.mi * tx[l];
-                        o.y -= m.pi.mi * ty[l];
-                    }
+                    let mi = set(m.pi.mi);
+                    mirror_sub_xy(m, nb, k0, cnt, mul8(mi, tx), mul8(mi, ty));
                 }
             }
             k0 += 8;

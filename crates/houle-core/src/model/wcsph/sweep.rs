@@ -91,9 +91,8 @@ impl RowLists {
             // as the sift: dx·dx + dy·dy (no FMA), from the group (not
             // read back from the list just stored: a store of 64 bytes
             // across a cache line does not forward to the load)
-            for l in 0..8 {
-                nb.r2[e + l] = src.dx[l] * src.dx[l] + src.dy[l] * src.dy[l];
-            }
+            let r2: &mut [Real; 8] = (&mut nb.r2[e..e + 8]).try_into().expect("8 entries");
+            simd::squares8(&src.dx, &src.dy, r2);
         }
         at + g
     }
