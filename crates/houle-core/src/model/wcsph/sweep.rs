@@ -120,12 +120,14 @@ const ENTRIES_PER_PARTICLE: usize = 16;
 /// the step holds about 165 without them, and must stay within 200.
 const LIST_BYTES_PER_PARTICLE: usize = 28;
 
-/// A thread's kept lists must fit in this many bytes: they are read back
-/// two rows after they were written, which pays only while they stay in
-/// the core's second-level cache (2 MB a core on the machine of
-/// `docs/performance.md`, where 1M particles' 3.8 MB made the 2-thread
-/// step no faster; most x86 cores since 2017 have 1–2 MB).
-const LIST_BYTES_PER_THREAD: usize = 3 << 19;
+/// A thread's kept lists must fit in this many bytes. They are read back
+/// two rows after they were written, from the second- or third-level
+/// cache. Measured in `docs/performance.md`: on an Intel Xeon (2 MB of L2
+/// a core) 1M particles' 3.8 MB of lists made the 2-thread step no faster
+/// (and no slower); on an AMD EPYC (Zen 3: 512 KB of L2, 32 MB of L3)
+/// they made it 8–9 % faster, and 6–14 % at 300k. So they may spill
+/// from L2, but not far past a core's share of a typical L3.
+const LIST_BYTES_PER_THREAD: usize = 8 << 20;
 
 /// Whether the sweep applies ([`applies`]) and pays: each thread keeps 4
 /// rows' lists, which must cost at most [`LIST_BYTES_PER_PARTICLE`] (a
