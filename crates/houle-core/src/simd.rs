@@ -345,24 +345,6 @@ pub fn isa() -> &'static str {
     }
 }
 
-/// `out[l] = x[l]·x[l] + y[l]·y[l]` (no FMA, as the sift computes r²),
-/// 4 lanes at a time where the CPU has AVX2: the compiler leaves this
-/// loop scalar.
-#[inline(always)]
-pub fn squares8(x: &[Real; 8], y: &[Real; 8], out: &mut [Real; 8]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if path() >= Isa::Avx2 as u8 {
-            // SAFETY: AVX2 is present (the AVX-512 paths imply it).
-            unsafe { x86::squares8(x, y, out) };
-            return;
-        }
-    }
-    for ((o, a), b) in out.iter_mut().zip(x).zip(y) {
-        *o = a * a + b * b;
-    }
-}
-
 /// Lanes of the partial sums of the fluid–fluid pair loops: 8 f64, one
 /// AVX-512 register. Lane `l` sums the entries `k ≡ l (mod LANES)` of a
 /// block, and [`lane_sum`] adds the lanes in a fixed order: the same sums on
@@ -402,10 +384,24 @@ impl FluidView<'_> {
     /// (`span`: the block's extreme indices, where [`span`] was taken).
     #[inline(always)]
     fn check(&self, nb: &NeighborList, span: Option<(u32, u32)>, with_p: bool, with_grad: bool) {
+        self.check_span(nb.is_empty(), nb.bound, span, with_p, with_grad);
+    }
+
+    /// [`FluidView::check`] of a block given by whether it is `empty`, its
+    /// `bound` (read without a span) and its `span`.
+    #[inline(always)]
+    fn check_span(
+        &self,
+        empty: bool,
+        bound: usize,
+        span: Option<(u32, u32)>,
+        with_p: bool,
+        with_grad: bool,
+    ) {
         let len = match span {
             Some((lo, hi)) => {
                 assert!(
-                    nb.is_empty() || lo as usize >= self.base,
+                    empty || lo as usize >= self.base,
                     "neighbour {lo} below {}",
                     self.base
                 );
@@ -413,8 +409,8 @@ impl FluidView<'_> {
             }
             None => {
                 assert!(self.base == 0, "a view with a base checks the block's span");
-                // j < nb.bound for every entry (the list's invariant)
-                nb.bound
+                // j < bound for every entry (the list's invariant)
+                bound
             }
         };
         assert!(self.m.len() >= len && self.v.len() >= len);
@@ -696,10 +692,19 @@ impl<T> Mirror<'_, T> {
     /// `span` from [`span`]); returns `out.len()`.
     #[inline(always)]
     fn check(&self, nb: &NeighborList, span: Option<(u32, u32)>) -> usize {
+        self.check_span(
+            nb.is_empty(),
+            span.expect("a mirror checks the block's span"),
+        )
+    }
+
+    /// [`Mirror::check`] of a block given by whether it is `empty` and its
+    /// span.
+    #[inline(always)]
+    fn check_span(&self, empty: bool, (lo, hi): (u32, u32)) -> usize {
         let (base, len) = (self.base, self.out.len());
-        let (lo, hi) = span.expect("a mirror checks the block's span");
         assert!(
-            nb.is_empty() || (lo as usize >= base && (hi as usize) < base + len),
+            empty || (lo as usize >= base && (hi as usize) < base + len),
             "neighbours {lo}..={hi} outside {base}..{}",
             base + len
         );
@@ -725,6 +730,111 @@ pub fn momentum_pairs(
     base: usize,
 ) -> Vec2 {
     momentum_sum(nb, fl, c, Some(Mirror { pi: *pi, out, base }))
+}
+
+/// 4 entries of a neighbour block kept from a continuity call for the
+/// momentum call of the same pairs: ∂W/∂r / r and the indices `j` (x_ij
+/// and r² are computed again from the positions, as the sift computed
+/// them).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Quad {
+    /// ∂W/∂r / r (1/m⁴).
+    pub f: [Real; 4],
+    /// Particle indices.
+    pub j: [u32; 4],
+}
+
+/// A kept neighbour block: its first `len` entries in `quads`, around
+/// `xi`, with indices into `x`.
+#[derive(Clone, Copy, Debug)]
+pub struct Kept<'a> {
+    /// The entries, 4 to a quad (those past `len` are ignored).
+    pub quads: &'a [Quad],
+    /// Entries in the block.
+    pub len: usize,
+    /// x_i (m).
+    pub xi: Vec2,
+    /// The positions the indices point into (m).
+    pub x: &'a [Vec2],
+}
+
+impl Kept<'_> {
+    /// The indices of the block's entries.
+    fn js(&self) -> impl Iterator<Item = u32> + '_ {
+        self.quads.iter().flat_map(|q| q.j).take(self.len)
+    }
+
+    /// The extreme indices of the block (`(u32::MAX, 0)` when empty), in
+    /// a loop without branches.
+    #[inline(always)]
+    fn span(&self) -> (u32, u32) {
+        let (mut lo, mut hi) = (u32::MAX, 0u32);
+        for (q, quad) in self.quads.iter().enumerate() {
+            for (l, &j) in quad.j.iter().enumerate() {
+                let used = 4 * q + l < self.len;
+                lo = if used { lo.min(j) } else { lo };
+                hi = if used { hi.max(j) } else { hi };
+            }
+        }
+        (lo, hi)
+    }
+
+    /// The block as a [`NeighborList`]: `x_ij = x_i − x_j` and `r² =
+    /// dx·dx + dy·dy` (no FMA), the sift's operations, so the same values.
+    /// Panics if an index is out of `x` or `len` exceeds the quads or
+    /// the list.
+    pub fn unpack(&self, nb: &mut NeighborList) {
+        assert!(self.len <= 4 * self.quads.len() && self.len <= LIST_CAP);
+        for (k, j) in self.js().enumerate() {
+            let d = self.xi - self.x[j as usize];
+            nb.dx[k] = d.x;
+            nb.dy[k] = d.y;
+            nb.r2[k] = d.x * d.x + d.y * d.y;
+            nb.f[k] = self.quads[k / 4].f[k % 4];
+            nb.j[k] = j;
+        }
+        nb.len = self.len;
+        nb.bound = self.x.len();
+    }
+}
+
+/// [`momentum_pairs`] over a kept block: the same sums and mirrored
+/// terms, bit for bit, as over the block its sift gave (`nb` is scratch,
+/// for the paths that unpack the block). Panics as [`momentum_pairs`],
+/// or if an index is out of `kept.x`.
+#[inline(always)]
+pub fn momentum_pairs_kept(
+    kept: &Kept<'_>,
+    nb: &mut NeighborList,
+    fl: &FluidView<'_>,
+    c: &MomentumI,
+    pi: &PairI,
+    out: &mut [Vec2],
+    base: usize,
+) -> Vec2 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx2() && !avx512() && kept.x.len() < GATHER_LIMIT && kept.len <= 4 * kept.quads.len() {
+            let (lo, hi) = kept.span();
+            let empty = kept.len == 0;
+            assert!(
+                empty || (hi as usize) < kept.x.len(),
+                "neighbour {hi} out of the positions"
+            );
+            fl.check_span(empty, 0, Some((lo, hi)), true, false);
+            let mirror = Mirror { pi: *pi, out, base };
+            let window = mirror.check_span(empty, (lo, hi));
+            if window < GATHER_LIMIT {
+                // SAFETY: AVX2 and FMA are present; the indices were
+                // checked above.
+                return unsafe { x86::momentum_kept_avx2(kept, fl, c, mirror) };
+            }
+            kept.unpack(nb);
+            return momentum_sum(nb, fl, c, Some(mirror));
+        }
+    }
+    kept.unpack(nb);
+    momentum_pairs(nb, fl, c, pi, out, base)
 }
 
 /// The fluid–fluid density rate of a block of forward neighbours, each
@@ -1802,39 +1912,12 @@ mod x86 {
         sub8 = _mm256_sub_pd;
         mul8 = _mm256_mul_pd;
         div8 = _mm256_div_pd;
-        min8 = _mm256_min_pd;
-        and8 = _mm256_and_pd;
     }
 
     #[target_feature(enable = "avx2")]
     #[inline]
     fn set8(x: f64) -> D8 {
         D8(_mm256_set1_pd(x), _mm256_set1_pd(x))
-    }
-
-    /// The local indices `j − base` of the block's entries `k0..k0 + 8`,
-    /// 0 in the lanes past `nb.len` (element 0 exists: the block is not
-    /// empty), and the count of those below `nb.len` (1 to 8).
-    #[inline(always)]
-    fn local_at(nb: &NeighborList, k0: usize, base: usize) -> ([usize; 8], usize) {
-        let cnt = (nb.len - k0).min(8);
-        let mut jl = [0; 8];
-        for (l, o) in jl.iter_mut().enumerate() {
-            let j = nb.j[k0 + l] as usize;
-            *o = if l < cnt { j.wrapping_sub(base) } else { 0 };
-        }
-        (jl, cnt)
-    }
-
-    /// The lane mask of the first `cnt` lanes (all bits set in a used
-    /// lane).
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn lane_mask(cnt: usize) -> D8 {
-        let left = _mm256_set1_epi64x(cnt as i64);
-        let lo = _mm256_cmpgt_epi64(left, _mm256_set_epi64x(3, 2, 1, 0));
-        let hi = _mm256_cmpgt_epi64(left, _mm256_set_epi64x(7, 6, 5, 4));
-        D8(_mm256_castsi256_pd(lo), _mm256_castsi256_pd(hi))
     }
 
     /// `src[jl[l]]` in lane `l`, by plain loads.
@@ -1876,22 +1959,6 @@ mod x86 {
         }
     }
 
-    /// Load 8 entries of a block array from `k0`.
-    ///
-    /// # Safety
-    /// AVX2; `k0 + 8 <= LIST_CAP + LIST_PAD`.
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    unsafe fn load8(a: &[Real; LIST_CAP + crate::neighbors::LIST_PAD], k0: usize) -> D8 {
-        // SAFETY: per the function's contract.
-        unsafe {
-            D8(
-                _mm256_loadu_pd(a.as_ptr().add(k0)),
-                _mm256_loadu_pd(a.as_ptr().add(k0 + 4)),
-            )
-        }
-    }
-
     /// The 8 lanes of an array.
     #[target_feature(enable = "avx2")]
     #[inline]
@@ -1914,22 +1981,6 @@ mod x86 {
         _mm_cvtsd_f64(_mm_add_sd(t, _mm_unpackhi_pd(t, t)))
     }
 
-    /// [`squares8`](super::squares8) with AVX2.
-    ///
-    /// # Safety
-    /// AVX2.
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    pub(super) unsafe fn squares8(x: &[f64; 8], y: &[f64; 8], out: &mut [f64; 8]) {
-        let (x, y) = (load_arr8(x), load_arr8(y));
-        let r2 = add8(mul8(x, x), mul8(y, y));
-        // SAFETY: out holds 8 f64.
-        unsafe {
-            _mm256_storeu_pd(out.as_mut_ptr(), r2.0);
-            _mm256_storeu_pd(out.as_mut_ptr().add(4), r2.1);
-        }
-    }
-
     /// The lanes of `a` as an array.
     #[target_feature(enable = "avx2")]
     #[inline]
@@ -1943,66 +1994,118 @@ mod x86 {
         out
     }
 
-    /// `out[j − base] += e[l]` for the block's entries `k0 + l`, `l <
-    /// cnt` (the mirror of a continuity group).
+    // The pair loops go through a block 4 entries (one register) at a
+    // time: entries `k0..k0 + 4` with `k0 % 8 == 0` into the sums of lanes
+    // 0–3 (`lo`), those with `k0 % 8 == 4` into lanes 4–7 (`hi`), as the
+    // two halves of a group of 8. A half past the block's end, which a
+    // group of 8 would add as masked zeros, is skipped: the sums start at
+    // +0.0 and adding +0.0 to a sum that is never −0.0 changes nothing,
+    // so the sums are the same bit for bit (and the half's fetches and
+    // arithmetic are saved: 13 % of the halves in the dam break).
+
+    /// The lane mask of the first `cnt` of 4 lanes.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn lane_mask4(cnt: usize) -> __m256d {
+        let left = _mm256_set1_epi64x(cnt as i64);
+        _mm256_castsi256_pd(_mm256_cmpgt_epi64(left, _mm256_set_epi64x(3, 2, 1, 0)))
+    }
+
+    /// `src[jl[l]]` in lane `l` of 4, by plain loads.
     ///
     /// # Safety
-    /// `k0 + cnt <= nb.len`, and every index of the block lies in the
+    /// AVX2; every index is below the length of `src`'s array.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn fetch4(src: *const f64, jl: &[usize; 4]) -> __m256d {
+        // SAFETY: per the function's contract.
+        unsafe {
+            let at = |l: usize| *src.add(jl[l]);
+            _mm256_set_pd(at(3), at(2), at(1), at(0))
+        }
+    }
+
+    /// The x and y components of `src[jl[l]]` in lane `l` of 4.
+    ///
+    /// # Safety
+    /// AVX2; every index is below the length of `src`'s array of pairs.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn fetch4_xy(src: *const f64, jl: &[usize; 4]) -> (__m256d, __m256d) {
+        // SAFETY: per the function's contract.
+        unsafe {
+            let at = |l: usize| _mm_loadu_pd(src.add(2 * jl[l]));
+            // [x0, y0, x2, y2] and [x1, y1, x3, y3]
+            let a = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(at(0)), at(2));
+            let b = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(at(1)), at(3));
+            (_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b))
+        }
+    }
+
+    /// Load 4 entries of a block array from `k0`.
+    ///
+    /// # Safety
+    /// AVX2; `k0 + 4 <= LIST_CAP + LIST_PAD`.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn load4(a: &[Real; LIST_CAP + crate::neighbors::LIST_PAD], k0: usize) -> __m256d {
+        // SAFETY: per the function's contract.
+        unsafe { _mm256_loadu_pd(a.as_ptr().add(k0)) }
+    }
+
+    /// `out[j − base] += e[l]` for `j = js[l]`, `l < cnt` (the mirror of
+    /// a continuity half).
+    ///
+    /// # Safety
+    /// AVX2; `cnt <= 4`, and every `js[l]`, `l < cnt`, lies in the
     /// mirror's window (checked by `Mirror::check`).
-    #[inline(always)]
-    unsafe fn mirror_add(
-        m: &mut Mirror<'_, Real>,
-        nb: &NeighborList,
-        k0: usize,
-        cnt: usize,
-        e: &[f64; 8],
-    ) {
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn mirror_add4(m: &mut Mirror<'_, Real>, js: &[u32; 4], cnt: usize, e: __m256d) {
+        let mut lanes = [0.0; 4];
         let o = m.out.as_mut_ptr();
-        for (l, e) in e.iter().enumerate().take(cnt) {
-            // SAFETY: per the function's contract.
-            unsafe {
-                let j = *nb.j.get_unchecked(k0 + l) as usize - m.base;
+        // SAFETY: lanes holds 4 f64; the updates per the function's
+        // contract.
+        unsafe {
+            _mm256_storeu_pd(lanes.as_mut_ptr(), e);
+            for (l, e) in lanes.iter().enumerate().take(cnt) {
+                let j = js[l] as usize - m.base;
                 *o.add(j) += e;
             }
         }
     }
 
-    /// `out[j − base] −= (ex[l], ey[l])` for the block's entries `k0 + l`,
-    /// `l < cnt`, both components in one 2-lane operation (the mirror of
-    /// a momentum group: the same subtractions as component by
-    /// component).
+    /// `out[j − base] −= (ex[l], ey[l])` for `j = js[l]`, `l < cnt`, both
+    /// components in one 2-lane operation (the mirror of a momentum half:
+    /// the same subtractions as component by component).
     ///
     /// # Safety
-    /// AVX2; as [`mirror_add`].
+    /// AVX2; `cnt <= 4`, and every `js[l]`, `l < cnt`, lies in the
+    /// mirror's window (checked by `Mirror::check`).
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn mirror_sub_xy(
+    unsafe fn mirror_sub_xy4(
         m: &mut Mirror<'_, Vec2>,
-        nb: &NeighborList,
-        k0: usize,
+        js: &[u32; 4],
         cnt: usize,
-        ex: D8,
-        ey: D8,
+        ex: __m256d,
+        ey: __m256d,
     ) {
-        // (x, y) of lane l: unpacklo gives lanes 0 and 2 of a half,
-        // unpackhi lanes 1 and 3
-        let pairs = |x: __m256d, y: __m256d| {
-            let (lo, hi) = (_mm256_unpacklo_pd(x, y), _mm256_unpackhi_pd(x, y));
-            [
-                _mm256_castpd256_pd128(lo),
-                _mm256_castpd256_pd128(hi),
-                _mm256_extractf128_pd::<1>(lo),
-                _mm256_extractf128_pd::<1>(hi),
-            ]
-        };
-        let (p0, p1) = (pairs(ex.0, ey.0), pairs(ex.1, ey.1));
-        let all = [p0[0], p0[1], p0[2], p0[3], p1[0], p1[1], p1[2], p1[3]];
+        // (x, y) of lane l: unpacklo gives lanes 0 and 2, unpackhi lanes
+        // 1 and 3
+        let (lo, hi) = (_mm256_unpacklo_pd(ex, ey), _mm256_unpackhi_pd(ex, ey));
+        let all = [
+            _mm256_castpd256_pd128(lo),
+            _mm256_castpd256_pd128(hi),
+            _mm256_extractf128_pd::<1>(lo),
+            _mm256_extractf128_pd::<1>(hi),
+        ];
         // `Vec2` (glam's DVec2) is two f64, x then y
         let o = m.out.as_mut_ptr() as *mut f64;
         for (l, e) in all.iter().enumerate().take(cnt) {
             // SAFETY: per the function's contract.
             unsafe {
-                let j = *nb.j.get_unchecked(k0 + l) as usize - m.base;
+                let j = js[l] as usize - m.base;
                 let at = o.add(2 * j);
                 _mm_storeu_pd(at, _mm_sub_pd(_mm_loadu_pd(at), *e));
             }
@@ -2010,8 +2113,8 @@ mod x86 {
     }
 
     /// [`continuity_sum`](super::continuity_sum) with AVX2: the terms of
-    /// `continuity_terms` 8 entries per iteration; with a mirror, its
-    /// updates one lane at a time (AVX2 has no scatter), the same
+    /// `continuity_terms` 4 entries per step (see above); with a mirror,
+    /// its updates one lane at a time (AVX2 has no scatter), the same
     /// operations as the vector lanes'.
     ///
     /// # Safety
@@ -2023,7 +2126,10 @@ mod x86 {
         c: &ContinuityI,
         mut mirror: Option<Mirror<'_, Real>>,
     ) -> Real {
-        let set = set8;
+        use _mm256_add_pd as add;
+        use _mm256_mul_pd as mul;
+        use _mm256_set1_pd as set;
+        use _mm256_sub_pd as sub;
         let (vix, viy, rhoi, ghx, ghy) = (
             set(c.vi.x),
             set(c.vi.y),
@@ -2031,55 +2137,188 @@ mod x86 {
             set(c.gh.x),
             set(c.gh.y),
         );
-        let (delta2, gix, giy, half) = (set(c.delta2), set(c.grad_i.x), set(c.grad_i.y), set(0.5));
+        let delta2 = set(c.delta2);
         let v = fl.v.as_ptr() as *const f64;
         let grad = fl.grad_rho.as_ptr() as *const f64;
-        let mut acc = set(0.0);
+        let (mut lo, mut hi) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+        // the terms of entries k0..k0 + 4 added to `acc`
+        macro_rules! half {
+            ($k0:expr, $acc:ident) => {{
+                let k0 = $k0;
+                // SAFETY: k0 < len <= LIST_CAP, so k0 + 4 <= LIST_CAP +
+                // LIST_PAD; the masked-in indices j − base are below the
+                // arrays' lengths (the caller's contract), and v and grad
+                // hold 2 f64 per index.
+                unsafe {
+                    let (js, jl, cnt) = indices4(&nb.j, k0, nb.len, fl.base);
+                    let (fw, dx, dy) = (load4(&nb.f, k0), load4(&nb.dx, k0), load4(&nb.dy, k0));
+                    let (vjx, vjy) = fetch4_xy(v, &jl);
+                    let vr = add(mul(sub(vix, vjx), dx), mul(sub(viy, vjy), dy));
+                    let mut rho_ij = sub(
+                        sub(rhoi, fetch4(fl.rho.as_ptr(), &jl)),
+                        add(mul(ghx, dx), mul(ghy, dy)),
+                    );
+                    if c.renormalised {
+                        let (gjx, gjy) = fetch4_xy(grad, &jl);
+                        let gx = add(set(c.grad_i.x), gjx);
+                        let gy = add(set(c.grad_i.y), gjy);
+                        let gr = add(mul(gx, dx), mul(gy, dy));
+                        rho_ij = sub(rho_ij, mul(set(0.5), gr));
+                    }
+                    let mj = fetch4(fl.m.as_ptr(), &jl);
+                    let a = mul(fw, vr);
+                    let b = mul(mul(delta2, rho_ij), fw);
+                    let inv_j = fetch4(fl.inv_rho.as_ptr(), &jl);
+                    let mut d = mul(mj, add(a, mul(b, inv_j)));
+                    if cnt < 4 {
+                        d = _mm256_and_pd(lane_mask4(cnt), d);
+                    }
+                    $acc = add($acc, d);
+                    if let Some(m) = &mut mirror {
+                        // m_i (A − B/ρ_i) in the vector lanes (the same
+                        // operations as lane by lane), then added one lane
+                        // at a time
+                        let (mi, inv_i) = (set(m.pi.mi), set(m.pi.inv_i));
+                        mirror_add4(m, &js, cnt, mul(mi, sub(a, mul(b, inv_i))));
+                    }
+                }
+            }};
+        }
         let mut k0 = 0;
         while k0 < nb.len {
-            // SAFETY: k0 < len <= LIST_CAP, so k0 + 8 <= LIST_CAP +
-            // LIST_PAD; the masked-in indices j − base are below the
-            // arrays' lengths (the caller's contract), and v and grad hold
-            // 2 f64 per index.
-            unsafe {
-                let (jl, cnt) = local_at(nb, k0, fl.base);
-                let mask = lane_mask(cnt);
-                let (fw, dx, dy) = (load8(&nb.f, k0), load8(&nb.dx, k0), load8(&nb.dy, k0));
-                let (vjx, vjy) = fetch8_xy(v, &jl);
-                let vr = add8(mul8(sub8(vix, vjx), dx), mul8(sub8(viy, vjy), dy));
-                let mut rho_ij = sub8(
-                    sub8(rhoi, fetch8(fl.rho.as_ptr(), &jl)),
-                    add8(mul8(ghx, dx), mul8(ghy, dy)),
-                );
-                if c.renormalised {
-                    let (gjx, gjy) = fetch8_xy(grad, &jl);
-                    let gx = add8(gix, gjx);
-                    let gy = add8(giy, gjy);
-                    let gr = add8(mul8(gx, dx), mul8(gy, dy));
-                    rho_ij = sub8(rho_ij, mul8(half, gr));
-                }
-                let mj = fetch8(fl.m.as_ptr(), &jl);
-                let a = mul8(fw, vr);
-                let b = mul8(mul8(delta2, rho_ij), fw);
-                let inv_j = fetch8(fl.inv_rho.as_ptr(), &jl);
-                let d = mul8(mj, add8(a, mul8(b, inv_j)));
-                acc = add8(acc, and8(mask, d));
-                if let Some(m) = &mut mirror {
-                    // m_i (A − B/ρ_i) in the vector lanes (the same
-                    // operations as lane by lane), then added one lane at
-                    // a time
-                    let (mi, inv_i) = (set(m.pi.mi), set(m.pi.inv_i));
-                    let e = lanes8(mul8(mi, sub8(a, mul8(b, inv_i))));
-                    mirror_add(m, nb, k0, cnt, &e);
-                }
+            half!(k0, lo);
+            if k0 + 4 < nb.len {
+                half!(k0 + 4, hi);
             }
             k0 += 8;
         }
-        lanes_total2(acc)
+        lanes_total2(D8(lo, hi))
     }
 
-    /// [`momentum_sum`](super::momentum_sum) with AVX2: as
-    /// [`continuity_avx2`].
+    /// What the AVX2 momentum halves know of particle `i`, in every lane.
+    struct MomentumK {
+        vix: __m256d,
+        viy: __m256d,
+        rhoi: __m256d,
+        p_i: __m256d,
+        inv_i: __m256d,
+        ach: __m256d,
+        eta2: __m256d,
+        nu: __m256d,
+        eta2_nu: __m256d,
+        inviscid: bool,
+    }
+
+    impl MomentumK {
+        #[target_feature(enable = "avx2")]
+        #[inline]
+        fn new(c: &MomentumI) -> Self {
+            let set = _mm256_set1_pd;
+            MomentumK {
+                vix: set(c.vi.x),
+                viy: set(c.vi.y),
+                rhoi: set(c.rhoi),
+                p_i: set(c.pi),
+                inv_i: set(c.inv_i),
+                ach: set(c.alpha_c0_h),
+                eta2: set(c.eta2),
+                nu: set(c.nu),
+                eta2_nu: set(c.eta2_nu),
+                inviscid: c.nu == 0.0,
+            }
+        }
+    }
+
+    /// The geometry of 4 entries: ∂W/∂r / r, `x_ij` and r².
+    #[derive(Clone, Copy)]
+    struct Geometry4 {
+        fw: __m256d,
+        dx: __m256d,
+        dy: __m256d,
+        r2: __m256d,
+    }
+
+    /// The momentum terms of 4 entries (`x86::momentum_terms` of the
+    /// AVX-512 path, lane by lane): `m_j T_ij` with the lanes from `cnt`
+    /// on cleared, and `T_ij`.
+    ///
+    /// # Safety
+    /// AVX2 and FMA; every `jl[l]` is below the lengths of the view's
+    /// arrays.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    unsafe fn momentum_half(
+        k: &MomentumK,
+        fl: &FluidView<'_>,
+        jl: &[usize; 4],
+        cnt: usize,
+        g: Geometry4,
+    ) -> [__m256d; 4] {
+        use _mm256_add_pd as add;
+        use _mm256_mul_pd as mul;
+        use _mm256_sub_pd as sub;
+        let Geometry4 { fw, dx, dy, r2 } = g;
+        // SAFETY: per the function's contract (v holds 2 f64 per index).
+        let (inv_j, rhoj, pj, (vjx, vjy), mj) = unsafe {
+            (
+                fetch4(fl.inv_rho.as_ptr(), jl),
+                fetch4(fl.rho.as_ptr(), jl),
+                fetch4(fl.p.as_ptr(), jl),
+                fetch4_xy(fl.v.as_ptr() as *const f64, jl),
+                fetch4(fl.m.as_ptr(), jl),
+            )
+        };
+        let zero = _mm256_setzero_pd();
+        let vx = sub(k.vix, vjx);
+        let vy = sub(k.viy, vjy);
+        let vr = add(mul(vx, dx), mul(vy, dy));
+        // min(vr, 0) as f64::min: 0 where vr is NaN (the second operand)
+        let pi_ij = _mm256_div_pd(
+            mul(mul(k.ach, _mm256_min_pd(vr, zero)), _mm256_set1_pd(2.0)),
+            mul(add(r2, k.eta2), add(k.rhoi, rhoj)),
+        );
+        let sc = mul(sub(mul(add(k.p_i, pj), mul(k.inv_i, inv_j)), pi_ij), fw);
+        let lam = mul(mul(k.nu, add(k.inv_i, inv_j)), mul(r2, fw));
+        // without viscosity the numerator is ±0 (or NaN), and dividing it
+        // by r² + η² (positive: r² > 0 in a used lane) returns it
+        // unchanged: the division is skipped, the result the same bit for
+        // bit
+        let lam = if k.inviscid {
+            lam
+        } else {
+            _mm256_div_pd(lam, add(r2, k.eta2_nu))
+        };
+        let tx = sub(mul(lam, vx), mul(sc, dx));
+        let ty = sub(mul(lam, vy), mul(sc, dy));
+        let (mut sx, mut sy) = (mul(mj, tx), mul(mj, ty));
+        if cnt < 4 {
+            let mask = lane_mask4(cnt);
+            sx = _mm256_and_pd(mask, sx);
+            sy = _mm256_and_pd(mask, sy);
+        }
+        [sx, sy, tx, ty]
+    }
+
+    /// The indices of entries `k0..k0 + cnt` (`cnt` = up to 4, from
+    /// `len`) of `j`: global, and local (`j − base`, 0 in the lanes from
+    /// `cnt` on).
+    #[inline(always)]
+    fn indices4(j: &[u32], k0: usize, len: usize, base: usize) -> ([u32; 4], [usize; 4], usize) {
+        let cnt = (len - k0).min(4);
+        let js: [u32; 4] = j[k0..k0 + 4].try_into().expect("4 entries");
+        let mut jl = [0; 4];
+        for (l, o) in jl.iter_mut().enumerate() {
+            *o = if l < cnt {
+                (js[l] as usize).wrapping_sub(base)
+            } else {
+                0
+            };
+        }
+        (js, jl, cnt)
+    }
+
+    /// [`momentum_sum`](super::momentum_sum) with AVX2, 4 entries per
+    /// step as [`continuity_avx2`].
     ///
     /// # Safety
     /// As [`continuity_avx2`].
@@ -2090,68 +2329,97 @@ mod x86 {
         c: &MomentumI,
         mut mirror: Option<Mirror<'_, Vec2>>,
     ) -> Vec2 {
-        let set = set8;
-        let (vix, viy, rhoi, p_i, inv_i) = (
-            set(c.vi.x),
-            set(c.vi.y),
-            set(c.rhoi),
-            set(c.pi),
-            set(c.inv_i),
-        );
-        let (ach, eta2, nu, eta2_nu) = (set(c.alpha_c0_h), set(c.eta2), set(c.nu), set(c.eta2_nu));
-        let (zero, two) = (set(0.0), set(2.0));
-        let inviscid = c.nu == 0.0;
-        let v = fl.v.as_ptr() as *const f64;
-        let (mut ax, mut ay) = (zero, zero);
+        let k = MomentumK::new(c);
+        let zero = _mm256_setzero_pd();
+        // lanes 0–3 and 4–7 of the x and y sums
+        let mut acc = [[zero; 2]; 2];
         let mut k0 = 0;
         while k0 < nb.len {
-            // SAFETY: as in continuity_avx2.
-            unsafe {
-                let (jl, cnt) = local_at(nb, k0, fl.base);
-                let mask = lane_mask(cnt);
-                let (fw, dx, dy, r2) = (
-                    load8(&nb.f, k0),
-                    load8(&nb.dx, k0),
-                    load8(&nb.dy, k0),
-                    load8(&nb.r2, k0),
-                );
-                let inv_j = fetch8(fl.inv_rho.as_ptr(), &jl);
-                let rhoj = fetch8(fl.rho.as_ptr(), &jl);
-                let pj = fetch8(fl.p.as_ptr(), &jl);
-                let (vjx, vjy) = fetch8_xy(v, &jl);
-                let vx = sub8(vix, vjx);
-                let vy = sub8(viy, vjy);
-                let vr = add8(mul8(vx, dx), mul8(vy, dy));
-                // min(vr, 0) as f64::min: 0 where vr is NaN (the second
-                // operand)
-                let pi_ij = div8(
-                    mul8(mul8(ach, min8(vr, zero)), two),
-                    mul8(add8(r2, eta2), add8(rhoi, rhoj)),
-                );
-                let sc = mul8(sub8(mul8(add8(p_i, pj), mul8(inv_i, inv_j)), pi_ij), fw);
-                let lam = mul8(mul8(nu, add8(inv_i, inv_j)), mul8(r2, fw));
-                // without viscosity the numerator is ±0 (or NaN), and
-                // dividing it by r² + η² (positive: r² > 0 in a used lane)
-                // returns it unchanged: the division is skipped, the
-                // result the same bit for bit
-                let lam = if inviscid {
-                    lam
-                } else {
-                    div8(lam, add8(r2, eta2_nu))
-                };
-                let tx = sub8(mul8(lam, vx), mul8(sc, dx));
-                let ty = sub8(mul8(lam, vy), mul8(sc, dy));
-                let mj = fetch8(fl.m.as_ptr(), &jl);
-                ax = add8(ax, and8(mask, mul8(mj, tx)));
-                ay = add8(ay, and8(mask, mul8(mj, ty)));
-                if let Some(m) = &mut mirror {
-                    let mi = set(m.pi.mi);
-                    mirror_sub_xy(m, nb, k0, cnt, mul8(mi, tx), mul8(mi, ty));
+            for (h, acc) in acc.iter_mut().enumerate() {
+                let k0 = k0 + 4 * h;
+                if k0 >= nb.len {
+                    break;
+                }
+                let (js, jl, cnt) = indices4(&nb.j, k0, nb.len, fl.base);
+                // SAFETY: k0 < len <= LIST_CAP, so k0 + 4 <= LIST_CAP +
+                // LIST_PAD; the masked-in indices are below the arrays'
+                // lengths and in the mirror's window (the caller's
+                // contract).
+                unsafe {
+                    let g = Geometry4 {
+                        fw: load4(&nb.f, k0),
+                        dx: load4(&nb.dx, k0),
+                        dy: load4(&nb.dy, k0),
+                        r2: load4(&nb.r2, k0),
+                    };
+                    let [sx, sy, tx, ty] = momentum_half(&k, fl, &jl, cnt, g);
+                    acc[0] = _mm256_add_pd(acc[0], sx);
+                    acc[1] = _mm256_add_pd(acc[1], sy);
+                    if let Some(m) = &mut mirror {
+                        let mi = _mm256_set1_pd(m.pi.mi);
+                        let (ex, ey) = (_mm256_mul_pd(mi, tx), _mm256_mul_pd(mi, ty));
+                        mirror_sub_xy4(m, &js, cnt, ex, ey);
+                    }
                 }
             }
             k0 += 8;
         }
-        Vec2::new(lanes_total2(ax), lanes_total2(ay))
+        let [[xl, yl], [xh, yh]] = acc;
+        Vec2::new(lanes_total2(D8(xl, xh)), lanes_total2(D8(yl, yh)))
+    }
+
+    /// [`momentum_pairs_kept`](super::momentum_pairs_kept) with AVX2: as
+    /// [`momentum_avx2`] on the block the sift gave, with `x_ij` and r²
+    /// computed from the positions as the sift computes them.
+    ///
+    /// # Safety
+    /// AVX2 and FMA; every index of the block is below `kept.x.len()`,
+    /// below the lengths of the view's arrays (from `fl.base`) and in the
+    /// mirror's window (checked by the caller).
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn momentum_kept_avx2(
+        kept: &Kept<'_>,
+        fl: &FluidView<'_>,
+        c: &MomentumI,
+        mut m: Mirror<'_, Vec2>,
+    ) -> Vec2 {
+        let k = MomentumK::new(c);
+        let zero = _mm256_setzero_pd();
+        let (xix, xiy) = (_mm256_set1_pd(kept.xi.x), _mm256_set1_pd(kept.xi.y));
+        let xp = kept.x.as_ptr() as *const f64;
+        let mi = _mm256_set1_pd(m.pi.mi);
+        let mut acc = [[zero; 2]; 2];
+        let len = kept.len;
+        for (q, quad) in kept.quads[..len.div_ceil(4)].iter().enumerate() {
+            let acc = &mut acc[q % 2];
+            let (js, jl, cnt) = indices4(&quad.j, 0, len - 4 * q, fl.base);
+            let mut jg = [0usize; 4];
+            for (l, o) in jg.iter_mut().enumerate() {
+                *o = if l < cnt { js[l] as usize } else { 0 };
+            }
+            // SAFETY: per the function's contract (x holds 2 f64 per
+            // index; the masked-out lanes read index 0 of non-empty
+            // arrays).
+            unsafe {
+                let (xjx, xjy) = fetch4_xy(xp, &jg);
+                // as the sift: x_i − x_j, then dx·dx + dy·dy (no FMA)
+                let dx = _mm256_sub_pd(xix, xjx);
+                let dy = _mm256_sub_pd(xiy, xjy);
+                let g = Geometry4 {
+                    fw: _mm256_loadu_pd(quad.f.as_ptr()),
+                    dx,
+                    dy,
+                    r2: _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                };
+                let [sx, sy, tx, ty] = momentum_half(&k, fl, &jl, cnt, g);
+                acc[0] = _mm256_add_pd(acc[0], sx);
+                acc[1] = _mm256_add_pd(acc[1], sy);
+                let (ex, ey) = (_mm256_mul_pd(mi, tx), _mm256_mul_pd(mi, ty));
+                mirror_sub_xy4(&mut m, &js, cnt, ex, ey);
+            }
+        }
+        let [[xl, yl], [xh, yh]] = acc;
+        Vec2::new(lanes_total2(D8(xl, xh)), lanes_total2(D8(yl, yh)))
     }
 
     /// For each mask of 4 lanes, the 32-bit elements of its f64 lanes
@@ -2616,6 +2884,21 @@ mod tests {
         (nb, arrays, v)
     }
 
+    /// What the pair-loop tests know of particle `i` for the momentum
+    /// loops, with kinematic viscosity `nu`.
+    fn momentum_i(nu: Real) -> MomentumI {
+        MomentumI {
+            vi: Vec2::new(0.3, -0.2),
+            rhoi: 1003.0,
+            pi: 2.0e3,
+            inv_i: 1.0 / 1003.0,
+            alpha_c0_h: 0.02 * 60.0 * 0.01,
+            eta2: 1e-6,
+            nu,
+            eta2_nu: 1e-8,
+        }
+    }
+
     proptest! {
         /// The dispatched pair-cache block sums (AVX-512 and AVX2 where the
         /// CPU has them) equal the portable ones bit for bit, for lists of any length (empty ones, partial last
@@ -2781,16 +3064,7 @@ mod tests {
                 grad_i: Vec2::new(1.0, 2.0),
             };
             let y = continuity_rate_portable(&nb, &fl, &ci);
-            let mi = MomentumI {
-                vi: Vec2::new(0.3, -0.2),
-                rhoi: 1003.0,
-                pi: 2.0e3,
-                inv_i: 1.0 / 1003.0,
-                alpha_c0_h: 0.02 * 60.0 * 0.01,
-                eta2: 1e-6,
-                nu,
-                eta2_nu: 1e-8,
-            };
+            let mi = momentum_i(nu);
             let b = momentum_accel_portable(&nb, &fl, &mi);
             // every path this CPU has
             for isa in paths() {
@@ -2800,6 +3074,62 @@ mod tests {
                 set_enabled(true);
                 prop_assert_eq!(x.to_bits(), y.to_bits(), "{:?}", isa);
                 prop_assert_eq!((a.x.to_bits(), a.y.to_bits()), (b.x.to_bits(), b.y.to_bits()), "{:?}", isa);
+            }
+        }
+    }
+
+    proptest! {
+        /// A kept block (factors and indices; x_ij and r² computed again
+        /// from the positions) gives the sums and mirrored terms of the
+        /// sifted block it was kept from, bit for bit, on every path this
+        /// CPU has, whatever the kept quads hold past the block's end.
+        #[test]
+        fn kept_momentum_matches_sifted(
+            pts in prop::collection::vec((-1.0f64..1.0, -1.0f64..1.0), 1..120),
+            xi in (-1.0f64..1.0, -1.0f64..1.0),
+            r in 0.05f64..1.5,
+            seed in any::<u64>(),
+            nu in prop_oneof![Just(0.0), 1e-6f64..1e-2],
+            junk in any::<u32>(),
+        ) {
+            let x: Vec<Vec2> = pts.into_iter().map(|(a, b)| Vec2::new(a, b)).collect();
+            let xi = Vec2::new(xi.0, xi.1);
+            let len = x.len();
+            let (_, a, v) = block(0, len, seed);
+            let mut nb = NeighborList::default();
+            let n = compact_scalar(xi, &x, 0, len, r * r, &mut nb).min(LIST_CAP);
+            nb.len = n;
+            nb.bound = len;
+            for k in 0..n {
+                nb.f[k] = -1e3 * (1.0 + (k as Real).sin());
+            }
+            let mut quads = vec![Quad::default(); n.div_ceil(4)];
+            for k in 0..4 * quads.len() {
+                let used = k < n;
+                quads[k / 4].f[k % 4] = if used { nb.f[k] } else { Real::NAN };
+                quads[k / 4].j[k % 4] = if used { nb.j[k] } else { junk };
+            }
+            let fl = FluidView {
+                base: 0,
+                v: &v, rho: &a[0], p: &a[1], m: &a[2], inv_rho: &a[3], grad_rho: &[],
+            };
+            let mi = momentum_i(nu);
+            let pi = PairI { mi: 0.7, inv_i: 1.0 / 1003.0 };
+            set_widest(Isa::Portable);
+            let mut want_out = vec![Vec2::new(0.25, -1.0); len];
+            let want = momentum_pairs(&nb, &fl, &mi, &pi, &mut want_out, 0);
+            set_enabled(true);
+            let kept = Kept { quads: &quads, len: n, xi, x: &x };
+            for isa in paths() {
+                set_widest(isa);
+                let mut scratch = NeighborList::default();
+                let mut out = vec![Vec2::new(0.25, -1.0); len];
+                let got = momentum_pairs_kept(&kept, &mut scratch, &fl, &mi, &pi, &mut out, 0);
+                set_enabled(true);
+                prop_assert_eq!((got.x.to_bits(), got.y.to_bits()), (want.x.to_bits(), want.y.to_bits()), "{:?}", isa);
+                for (o, w) in out.iter().zip(&want_out) {
+                    prop_assert_eq!((o.x.to_bits(), o.y.to_bits()), (w.x.to_bits(), w.y.to_bits()), "{:?}", isa);
+                }
             }
         }
     }

@@ -15,29 +15,19 @@ use std::cell::RefCell;
 use std::time::Instant;
 
 /// The neighbour blocks of one row's particles as its continuity call
-/// sifted them (indices, `x_ij` and ∂W/∂r / r; r² is recomputed, the same
-/// operations as the sift's), for its momentum call. Each block is one
-/// run of groups of 8 entries (x components, y components, factors,
-/// indices), so that the momentum call reads one stream.
+/// sifted them (indices and ∂W/∂r / r, 4 entries to a [`simd::Quad`];
+/// `x_ij` and r² are computed again from the positions, the same
+/// operations as the sift's), for its momentum call.
 #[derive(Default)]
 pub(super) struct RowLists {
     /// The row whose lists the slot holds.
     row: Option<usize>,
     /// Particle and entry count of each block, in call order.
     blocks: Vec<(usize, usize)>,
-    /// Groups in use.
+    /// Quads in use.
     used: usize,
-    /// The groups: 8 dx, 8 dy, 8 f, then the 8 indices.
-    groups: Vec<Group>,
-}
-
-/// 8 entries of a block.
-#[derive(Clone, Copy, Default)]
-struct Group {
-    dx: [Real; 8],
-    dy: [Real; 8],
-    f: [Real; 8],
-    j: [u32; 8],
+    /// The quads.
+    quads: Vec<simd::Quad>,
 }
 
 impl RowLists {
@@ -51,60 +41,53 @@ impl RowLists {
     #[inline(always)]
     pub(super) fn push(&mut self, i: usize, nb: &NeighborList) {
         let (n, at) = (nb.len, self.used);
-        let g = n.div_ceil(8);
-        if self.groups.len() < at + g {
+        let g = n.div_ceil(4);
+        if self.quads.len() < at + g {
             // grow to what is needed and a little more (kept from step to
             // step: no allocation once warm)
-            self.groups.reserve_exact(at + g + 64 - self.groups.len());
-            self.groups.resize(at + g + 64, Group::default());
+            self.quads.reserve_exact(at + g + 128 - self.quads.len());
+            self.quads.resize(at + g + 128, simd::Quad::default());
         }
         self.blocks.push((i, n));
-        // the groups a few particles ahead, owned before they are written
-        let ahead = (at + PREFETCH_GROUPS).min(self.groups.len());
-        let end = (ahead + 2).min(self.groups.len());
-        simd::prefetch_write(&mut self.groups[ahead..end]);
-        for (k, dst) in self.groups[at..at + g].iter_mut().enumerate() {
-            let e = 8 * k;
-            dst.dx.copy_from_slice(&nb.dx[e..e + 8]);
-            dst.dy.copy_from_slice(&nb.dy[e..e + 8]);
-            dst.f.copy_from_slice(&nb.f[e..e + 8]);
-            dst.j.copy_from_slice(&nb.j[e..e + 8]);
+        // the quads a few particles ahead, owned before they are written
+        let ahead = (at + PREFETCH_QUADS).min(self.quads.len());
+        let end = (ahead + 2).min(self.quads.len());
+        simd::prefetch_write(&mut self.quads[ahead..end]);
+        for (k, dst) in self.quads[at..at + g].iter_mut().enumerate() {
+            let e = 4 * k;
+            dst.f.copy_from_slice(&nb.f[e..e + 4]);
+            dst.j.copy_from_slice(&nb.j[e..e + 4]);
         }
         self.used = at + g;
     }
 
-    /// The block of `n` entries from group `at` into `nb`, for points of
-    /// length `bound` (the entries past `n`, up to the group of 8, are
-    /// whatever the sift left there: the pair loops mask them out).
-    /// Returns the next block's group.
+    /// The block of `n` entries from quad `at`, around `xi` in `x`, and
+    /// the quad of the next block.
     #[inline(always)]
-    fn load(&self, at: usize, n: usize, bound: usize, nb: &mut NeighborList) -> usize {
-        nb.len = n;
-        nb.bound = bound;
-        let g = n.div_ceil(8);
-        for (k, src) in self.groups[at..at + g].iter().enumerate() {
-            let e = 8 * k;
-            nb.dx[e..e + 8].copy_from_slice(&src.dx);
-            nb.dy[e..e + 8].copy_from_slice(&src.dy);
-            nb.f[e..e + 8].copy_from_slice(&src.f);
-            nb.j[e..e + 8].copy_from_slice(&src.j);
-            // as the sift: dx·dx + dy·dy (no FMA), from the group (not
-            // read back from the list just stored: a store of 64 bytes
-            // across a cache line does not forward to the load)
-            let r2: &mut [Real; 8] = (&mut nb.r2[e..e + 8]).try_into().expect("8 entries");
-            simd::squares8(&src.dx, &src.dy, r2);
-        }
-        at + g
+    fn block<'a>(
+        &'a self,
+        at: usize,
+        n: usize,
+        xi: Vec2,
+        x: &'a [Vec2],
+    ) -> (simd::Kept<'a>, usize) {
+        let g = n.div_ceil(4);
+        let kept = simd::Kept {
+            quads: &self.quads[at..at + g],
+            len: n,
+            xi,
+            x,
+        };
+        (kept, at + g)
     }
 
-    /// Heap bytes per kept entry (a block's groups padded to 8 entries:
-    /// about 12 entries in 16 at h = 1.5·dx).
-    const ENTRY_BYTES: usize = std::mem::size_of::<Group>() / 8;
+    /// Heap bytes per kept entry (a block's quads padded to 4 entries).
+    const ENTRY_BYTES: usize = std::mem::size_of::<simd::Quad>() / 4;
 }
 
-/// How far ahead (in groups of 8 entries, about 2 a particle) the
+/// How far ahead (in quads of 4 entries, about 3 a particle) the
 /// momentum call prefetches the kept lists.
-const PREFETCH_GROUPS: usize = 8;
+const PREFETCH_QUADS: usize = 12;
 
 thread_local! {
     /// Each thread's ring of 4 rows' lists (slot `row % 4`: a band holds
@@ -113,12 +96,15 @@ thread_local! {
 }
 
 /// Kept entries per particle assumed by [`worth_it`]: the forward half of
-/// about 28 neighbours at h = 1.5·dx, in two groups of 8.
+/// about 28 neighbours at h = 1.5·dx (12.4 on average in the dam break),
+/// rounded up to whole quads of 4 with a margin.
 const ENTRIES_PER_PARTICLE: usize = 16;
 
-/// The kept lists may cost at most this many bytes per fluid particle:
-/// the step holds about 165 without them, and must stay within 200.
-const LIST_BYTES_PER_PARTICLE: usize = 28;
+/// The kept lists may cost at most this many bytes per fluid particle, as
+/// [`worth_it`] estimates them (about 1.3× what they take): the step holds
+/// 155–189 bytes a particle without them (`houle bench`: 1M to 10k
+/// particles), and must stay within 200.
+const LIST_BYTES_PER_PARTICLE: usize = 12;
 
 /// A thread's kept lists must fit in this many bytes. They are read back
 /// two rows after they were written, from the second- or third-level
@@ -433,15 +419,16 @@ simd::multiversion! {
         for i in base..grid.row_start(row + 1) {
             let (fl, mi) = ctx.momentum_i(i);
             let pi = simd::PairI { mi: ctx.m[i - ctx.base], inv_i: ctx.inv_rho[i - ctx.base] };
-            // the groups a few particles ahead, from the second-level cache
-            let ahead = (at + PREFETCH_GROUPS).min(kept.used);
-            simd::prefetch(&kept.groups[ahead..(ahead + 2).min(kept.used)]);
+            // the quads a few particles ahead, from the second-level cache
+            let ahead = (at + PREFETCH_QUADS).min(kept.used);
+            simd::prefetch(&kept.quads[ahead..(ahead + 2).min(kept.used)]);
             // the fold of momentum_row over the same blocks
             let mut own = Vec2::ZERO;
             while k < kept.blocks.len() && kept.blocks[k].0 == i {
                 let n = kept.blocks[k].1;
-                at = kept.load(at, n, ctx.x.len(), nb);
-                own += simd::momentum_pairs(nb, &fl, &mi, &pi, out, base);
+                let (block, next) = kept.block(at, n, ctx.x[i], ctx.x);
+                own += simd::momentum_pairs_kept(&block, nb, &fl, &mi, &pi, out, base);
+                at = next;
                 k += 1;
             }
             out[i - base] += own;
