@@ -764,21 +764,6 @@ impl Kept<'_> {
         self.quads.iter().flat_map(|q| q.j).take(self.len)
     }
 
-    /// The extreme indices of the block (`(u32::MAX, 0)` when empty), in
-    /// a loop without branches.
-    #[inline(always)]
-    fn span(&self) -> (u32, u32) {
-        let (mut lo, mut hi) = (u32::MAX, 0u32);
-        for (q, quad) in self.quads.iter().enumerate() {
-            for (l, &j) in quad.j.iter().enumerate() {
-                let used = 4 * q + l < self.len;
-                lo = if used { lo.min(j) } else { lo };
-                hi = if used { hi.max(j) } else { hi };
-            }
-        }
-        (lo, hi)
-    }
-
     /// The block as a [`NeighborList`]: `x_ij = x_i − x_j` and `r² =
     /// dx·dx + dy·dy` (no FMA), the sift's operations, so the same values.
     /// Panics if an index is out of `x` or `len` exceeds the quads or
@@ -799,9 +784,10 @@ impl Kept<'_> {
 }
 
 /// [`momentum_pairs`] over a kept block: the same sums and mirrored
-/// terms, bit for bit, as over the block its sift gave (`nb` is scratch,
-/// for the paths that unpack the block). Panics as [`momentum_pairs`],
-/// or if an index is out of `kept.x`.
+/// terms, bit for bit, as over the block its sift gave (unpacked into
+/// `nb`, scratch). Panics as [`momentum_pairs`], or if an index is out of
+/// `kept.x`. ([`momentum_row_kept`] reads the quads in place on the AVX2
+/// path.)
 #[inline(always)]
 pub fn momentum_pairs_kept(
     kept: &Kept<'_>,
@@ -812,29 +798,144 @@ pub fn momentum_pairs_kept(
     out: &mut [Vec2],
     base: usize,
 ) -> Vec2 {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if avx2() && !avx512() && kept.x.len() < GATHER_LIMIT && kept.len <= 4 * kept.quads.len() {
-            let (lo, hi) = kept.span();
-            let empty = kept.len == 0;
-            assert!(
-                empty || (hi as usize) < kept.x.len(),
-                "neighbour {hi} out of the positions"
-            );
-            fl.check_span(empty, 0, Some((lo, hi)), true, false);
-            let mirror = Mirror { pi: *pi, out, base };
-            let window = mirror.check_span(empty, (lo, hi));
-            if window < GATHER_LIMIT {
-                // SAFETY: AVX2 and FMA are present; the indices were
-                // checked above.
-                return unsafe { x86::momentum_kept_avx2(kept, fl, c, mirror) };
-            }
-            kept.unpack(nb);
-            return momentum_sum(nb, fl, c, Some(mirror));
-        }
-    }
     kept.unpack(nb);
     momentum_pairs(nb, fl, c, pi, out, base)
+}
+
+/// The kept blocks of a row of particles, one after the other in call
+/// order, for [`momentum_row_kept`].
+#[derive(Clone, Debug)]
+pub struct KeptRow<'a> {
+    /// The particles of the row, in order.
+    pub particles: std::ops::Range<usize>,
+    /// Particle and entry count of each block, in call order (a
+    /// particle's blocks one after the other).
+    pub blocks: &'a [(usize, usize)],
+    /// The blocks' quads, each block from a new quad; the lanes of a
+    /// block's last quad past its entries hold indices too (any of the
+    /// block's: they are checked but not read).
+    pub quads: &'a [Quad],
+    /// The positions the indices point into (m).
+    pub x: &'a [Vec2],
+}
+
+impl MomentumI {
+    /// Particle `i`'s fields from `fl` (at `i − fl.base`), the pair
+    /// constants from `c`.
+    #[inline(always)]
+    pub fn at(fl: &FluidView<'_>, i: usize, c: &MomentumI) -> MomentumI {
+        let il = i - fl.base;
+        MomentumI {
+            vi: fl.v[il],
+            rhoi: fl.rho[il],
+            pi: fl.p[il],
+            inv_i: fl.inv_rho[il],
+            ..*c
+        }
+    }
+}
+
+/// [`momentum_pairs_kept`] over every block of a row: for each particle
+/// `i` of `row.particles`, the sum over its blocks (from +0.0) added to
+/// `out[i − base]`, each block's mirrored terms subtracted from its
+/// neighbours', `i`'s fields from `fl` and the pair constants from `c`
+/// ([`MomentumI::at`]); the same values bit for bit. On the AVX2 path
+/// the checks are made once for the row. Panics as
+/// [`momentum_pairs_kept`], if a particle of the row lies outside `fl`,
+/// `out` or `row.x`, if an index of the quads in use (padding lanes
+/// included) lies outside them, or if a block's particle is not in the
+/// row.
+#[inline(always)]
+pub fn momentum_row_kept(
+    row: &KeptRow<'_>,
+    nb: &mut NeighborList,
+    fl: &FluidView<'_>,
+    c: &MomentumI,
+    out: &mut [Vec2],
+    base: usize,
+) {
+    let r = row.particles.clone();
+    assert!(
+        r.start <= r.end && r.end <= row.x.len(),
+        "particles outside the positions"
+    );
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx2() && !avx512() && row.x.len() < GATHER_LIMIT && r.start < r.end {
+            let used: usize = row.blocks.iter().map(|&(_, n)| n.div_ceil(4)).sum();
+            let quads = &row.quads[..used];
+            let (lo, hi) = quads_span(quads);
+            let empty = quads.is_empty();
+            assert!(
+                empty || (hi as usize) < row.x.len(),
+                "neighbour {hi} out of the positions"
+            );
+            // the row's own particles and its neighbours
+            let (lo, hi) = (lo.min(r.start as u32), hi.max((r.end - 1) as u32));
+            fl.check_span(false, 0, Some((lo, hi)), true, false);
+            let window = Mirror {
+                pi: PairI {
+                    mi: 0.0,
+                    inv_i: 0.0,
+                },
+                out: &mut *out,
+                base,
+            }
+            .check_span(false, (lo, hi));
+            if window < GATHER_LIMIT {
+                let row = KeptRow {
+                    quads,
+                    ..row.clone()
+                };
+                // SAFETY: AVX2 and FMA are present; every index the loop
+                // reads (the particles' and the quads') was checked above.
+                let k = unsafe { x86::momentum_row_kept_avx2(&row, fl, c, out, base) };
+                assert!(k == row.blocks.len(), "blocks of particles outside the row");
+                return;
+            }
+        }
+    }
+    let (mut k, mut at) = (0, 0);
+    for i in r {
+        let mi = MomentumI::at(fl, i, c);
+        let pi = PairI {
+            mi: fl.m[i - fl.base],
+            inv_i: fl.inv_rho[i - fl.base],
+        };
+        let mut own = Vec2::ZERO;
+        while k < row.blocks.len() && row.blocks[k].0 == i {
+            let n = row.blocks[k].1;
+            let g = n.div_ceil(4);
+            let kept = Kept {
+                quads: &row.quads[at..at + g],
+                len: n,
+                xi: row.x[i],
+                x: row.x,
+            };
+            own += momentum_pairs_kept(&kept, nb, fl, &mi, &pi, out, base);
+            at += g;
+            k += 1;
+        }
+        out[i - base] += own;
+    }
+    assert!(k == row.blocks.len(), "blocks of particles outside the row");
+}
+
+/// The extreme indices of every lane of `quads` (`(u32::MAX, 0)` when
+/// empty), in a loop the compiler vectorises.
+#[inline(always)]
+fn quads_span(quads: &[Quad]) -> (u32, u32) {
+    let (mut lo, mut hi) = ([u32::MAX; 4], [0u32; 4]);
+    for quad in quads {
+        for l in 0..4 {
+            lo[l] = lo[l].min(quad.j[l]);
+            hi[l] = hi[l].max(quad.j[l]);
+        }
+    }
+    (
+        lo.into_iter().fold(u32::MAX, u32::min),
+        hi.into_iter().fold(0, u32::max),
+    )
 }
 
 /// The fluid–fluid density rate of a block of forward neighbours, each
@@ -2368,59 +2469,106 @@ mod x86 {
         Vec2::new(lanes_total2(D8(xl, xh)), lanes_total2(D8(yl, yh)))
     }
 
-    /// [`momentum_pairs_kept`](super::momentum_pairs_kept) with AVX2: as
-    /// [`momentum_avx2`] on the block the sift gave, with `x_ij` and r²
-    /// computed from the positions as the sift computes them.
+    /// [`momentum_row_kept`](super::momentum_row_kept) with AVX2: for each
+    /// particle of the row and each of its blocks, 4 entries per step as
+    /// [`momentum_avx2`], reading the kept quads in place (`x_j` fetched
+    /// with the other neighbour fields, `x_i − x_j` and `dx·dx + dy·dy`
+    /// computed as the sift computed them). Returns the number of blocks
+    /// taken (those of the row's particles).
     ///
     /// # Safety
-    /// AVX2 and FMA; every index of the block is below `kept.x.len()`,
-    /// below the lengths of the view's arrays (from `fl.base`) and in the
-    /// mirror's window (checked by the caller).
+    /// AVX2 and FMA; `row.quads` holds exactly the quads of `row.blocks`;
+    /// the particles of the row and every index of the quads (every
+    /// lane) lie in `row.x`, in the view's arrays (from `fl.base` on) and
+    /// in `base..base + out.len()`; `row.x` is not empty.
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn momentum_kept_avx2(
-        kept: &Kept<'_>,
+    pub(super) unsafe fn momentum_row_kept_avx2(
+        row: &KeptRow<'_>,
         fl: &FluidView<'_>,
         c: &MomentumI,
-        mut m: Mirror<'_, Vec2>,
-    ) -> Vec2 {
-        let k = MomentumK::new(c);
+        out: &mut [Vec2],
+        base: usize,
+    ) -> usize {
+        let (blocks, quads) = (row.blocks, row.quads);
+        let xp = row.x.as_ptr() as *const f64;
         let zero = _mm256_setzero_pd();
-        let (xix, xiy) = (_mm256_set1_pd(kept.xi.x), _mm256_set1_pd(kept.xi.y));
-        let xp = kept.x.as_ptr() as *const f64;
-        let mi = _mm256_set1_pd(m.pi.mi);
-        let mut acc = [[zero; 2]; 2];
-        let len = kept.len;
-        for (q, quad) in kept.quads[..len.div_ceil(4)].iter().enumerate() {
-            let acc = &mut acc[q % 2];
-            let (js, jl, cnt) = indices4(&quad.j, 0, len - 4 * q, fl.base);
-            let mut jg = [0usize; 4];
-            for (l, o) in jg.iter_mut().enumerate() {
-                *o = if l < cnt { js[l] as usize } else { 0 };
-            }
-            // SAFETY: per the function's contract (x holds 2 f64 per
-            // index; the masked-out lanes read index 0 of non-empty
-            // arrays).
-            unsafe {
-                let (xjx, xjy) = fetch4_xy(xp, &jg);
-                // as the sift: x_i − x_j, then dx·dx + dy·dy (no FMA)
-                let dx = _mm256_sub_pd(xix, xjx);
-                let dy = _mm256_sub_pd(xiy, xjy);
-                let g = Geometry4 {
-                    fw: _mm256_loadu_pd(quad.f.as_ptr()),
-                    dx,
-                    dy,
-                    r2: _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+        let (mut k, mut at) = (0, 0);
+        for i in row.particles.clone() {
+            // SAFETY: per the function's contract, i lies in the view's
+            // arrays, in out's window and in x.
+            let (mi, pi, xi) = unsafe {
+                let il = i - fl.base;
+                let mi = MomentumI {
+                    vi: *fl.v.get_unchecked(il),
+                    rhoi: *fl.rho.get_unchecked(il),
+                    pi: *fl.p.get_unchecked(il),
+                    inv_i: *fl.inv_rho.get_unchecked(il),
+                    ..*c
                 };
-                let [sx, sy, tx, ty] = momentum_half(&k, fl, &jl, cnt, g);
-                acc[0] = _mm256_add_pd(acc[0], sx);
-                acc[1] = _mm256_add_pd(acc[1], sy);
-                let (ex, ey) = (_mm256_mul_pd(mi, tx), _mm256_mul_pd(mi, ty));
-                mirror_sub_xy4(&mut m, &js, cnt, ex, ey);
+                let pi = PairI {
+                    mi: *fl.m.get_unchecked(il),
+                    inv_i: mi.inv_i,
+                };
+                (mi, pi, *row.x.get_unchecked(i))
+            };
+            let kk = MomentumK::new(&mi);
+            let (xix, xiy) = (_mm256_set1_pd(xi.x), _mm256_set1_pd(xi.y));
+            let m_i = _mm256_set1_pd(pi.mi);
+            let mut m = Mirror {
+                pi,
+                out: &mut *out,
+                base,
+            };
+            // the quads a few particles ahead, from the second-level cache
+            let ahead = (at + KEPT_PREFETCH_QUADS).min(quads.len());
+            super::prefetch(&quads[ahead..(ahead + 2).min(quads.len())]);
+            let mut own = Vec2::ZERO;
+            while k < blocks.len() && blocks[k].0 == i {
+                let len = blocks[k].1;
+                let g = len.div_ceil(4);
+                let mut acc = [[zero; 2]; 2];
+                for (q, quad) in quads[at..at + g].iter().enumerate() {
+                    let acc = &mut acc[q % 2];
+                    let (js, jl, cnt) = indices4(&quad.j, 0, len - 4 * q, fl.base);
+                    let mut jg = [0usize; 4];
+                    for (l, o) in jg.iter_mut().enumerate() {
+                        *o = if l < cnt { js[l] as usize } else { 0 };
+                    }
+                    // SAFETY: per the function's contract (x holds 2 f64
+                    // per index; the masked-out lanes read index 0 of a
+                    // non-empty array).
+                    unsafe {
+                        let (xjx, xjy) = fetch4_xy(xp, &jg);
+                        // as the sift: x_i − x_j, then dx·dx + dy·dy (no FMA)
+                        let dx = _mm256_sub_pd(xix, xjx);
+                        let dy = _mm256_sub_pd(xiy, xjy);
+                        let g = Geometry4 {
+                            fw: _mm256_loadu_pd(quad.f.as_ptr()),
+                            dx,
+                            dy,
+                            r2: _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                        };
+                        let [sx, sy, tx, ty] = momentum_half(&kk, fl, &jl, cnt, g);
+                        acc[0] = _mm256_add_pd(acc[0], sx);
+                        acc[1] = _mm256_add_pd(acc[1], sy);
+                        let (ex, ey) = (_mm256_mul_pd(m_i, tx), _mm256_mul_pd(m_i, ty));
+                        mirror_sub_xy4(&mut m, &js, cnt, ex, ey);
+                    }
+                }
+                let [[xl, yl], [xh, yh]] = acc;
+                own += Vec2::new(lanes_total2(D8(xl, xh)), lanes_total2(D8(yl, yh)));
+                at += g;
+                k += 1;
             }
+            // SAFETY: per the function's contract.
+            unsafe { *out.get_unchecked_mut(i - base) += own };
         }
-        let [[xl, yl], [xh, yh]] = acc;
-        Vec2::new(lanes_total2(D8(xl, xh)), lanes_total2(D8(yl, yh)))
+        k
     }
+
+    /// How far ahead (in quads of 4 entries, about 3 a particle) the row
+    /// loop prefetches the kept quads.
+    const KEPT_PREFETCH_QUADS: usize = 12;
 
     /// For each mask of 4 lanes, the 32-bit elements of its f64 lanes
     /// moved to the front (`_mm256_permutevar8x32_epi32` indices).
@@ -3128,6 +3276,93 @@ mod tests {
                 set_enabled(true);
                 prop_assert_eq!((got.x.to_bits(), got.y.to_bits()), (want.x.to_bits(), want.y.to_bits()), "{:?}", isa);
                 for (o, w) in out.iter().zip(&want_out) {
+                    prop_assert_eq!((o.x.to_bits(), o.y.to_bits()), (w.x.to_bits(), w.y.to_bits()), "{:?}", isa);
+                }
+            }
+        }
+    }
+
+    proptest! {
+        /// The momentum call of a row on its kept blocks (one or two a
+        /// particle, of the neighbours after it, some empty; the lanes
+        /// past a block's end holding one of its indices and NaN factors)
+        /// gives each particle's sum and the mirrored terms of the calls
+        /// on the sifted blocks, bit for bit, on every path this CPU has.
+        #[test]
+        fn kept_row_matches_sifted_blocks(
+            pts in prop::collection::vec((-1.0f64..1.0, -1.0f64..1.0), 2..90),
+            first in 0usize..30,
+            r in 0.05f64..1.2,
+            seed in any::<u64>(),
+            nu in prop_oneof![Just(0.0), 1e-6f64..1e-2],
+            split in 0usize..6,
+        ) {
+            let x: Vec<Vec2> = pts.into_iter().map(|(a, b)| Vec2::new(a, b)).collect();
+            let len = x.len();
+            let (_, a, v) = block(0, len, seed);
+            let fl = FluidView {
+                base: 0,
+                v: &v, rho: &a[0], p: &a[1], m: &a[2], inv_rho: &a[3], grad_rho: &[],
+            };
+            let c = momentum_i(nu);
+            let row = first.min(len - 1)..len;
+            // the blocks: the neighbours after i, in one block or split
+            let mut sifted = Vec::new();
+            let (mut blocks, mut quads) = (Vec::new(), Vec::new());
+            for i in row.clone() {
+                let mut all = NeighborList::default();
+                let n = compact_scalar(x[i], &x, i + 1, len, r * r, &mut all).min(LIST_CAP);
+                let cut = if (i + split) % 3 == 0 { n / 2 } else { n };
+                for (s0, s1) in [(0, cut), (cut, n)] {
+                    if s1 == s0 && s0 > 0 {
+                        continue;
+                    }
+                    let mut nb = NeighborList::default();
+                    for k in s0..s1 {
+                        nb.dx[k - s0] = all.dx[k];
+                        nb.dy[k - s0] = all.dy[k];
+                        nb.r2[k - s0] = all.r2[k];
+                        nb.j[k - s0] = all.j[k];
+                        nb.f[k - s0] = -1e3 * (1.0 + (k as Real).sin());
+                    }
+                    nb.len = s1 - s0;
+                    nb.bound = len;
+                    blocks.push((i, nb.len));
+                    for q in 0..nb.len.div_ceil(4) {
+                        let mut quad = Quad::default();
+                        for l in 0..4 {
+                            let k = 4 * q + l;
+                            let used = k < nb.len;
+                            quad.f[l] = if used { nb.f[k] } else { Real::NAN };
+                            quad.j[l] = if used { nb.j[k] } else { nb.j[(k * 7) % nb.len] };
+                        }
+                        quads.push(quad);
+                    }
+                    sifted.push((i, nb));
+                }
+            }
+            set_widest(Isa::Portable);
+            let mut want = vec![Vec2::new(0.25, -1.0); len];
+            let mut k = 0;
+            for i in row.clone() {
+                let mi = MomentumI::at(&fl, i, &c);
+                let pi = PairI { mi: a[2][i], inv_i: a[3][i] };
+                let mut own = Vec2::ZERO;
+                while k < sifted.len() && sifted[k].0 == i {
+                    own += momentum_pairs(&sifted[k].1, &fl, &mi, &pi, &mut want, 0);
+                    k += 1;
+                }
+                want[i] += own;
+            }
+            set_enabled(true);
+            let kept = KeptRow { particles: row, blocks: &blocks, quads: &quads, x: &x };
+            for isa in paths() {
+                set_widest(isa);
+                let mut scratch = NeighborList::default();
+                let mut out = vec![Vec2::new(0.25, -1.0); len];
+                momentum_row_kept(&kept, &mut scratch, &fl, &c, &mut out, 0);
+                set_enabled(true);
+                for (o, w) in out.iter().zip(&want) {
                     prop_assert_eq!((o.x.to_bits(), o.y.to_bits()), (w.x.to_bits(), w.y.to_bits()), "{:?}", isa);
                 }
             }

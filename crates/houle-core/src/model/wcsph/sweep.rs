@@ -58,27 +58,14 @@ impl RowLists {
             dst.f.copy_from_slice(&nb.f[e..e + 4]);
             dst.j.copy_from_slice(&nb.j[e..e + 4]);
         }
+        if !n.is_multiple_of(4) {
+            // the lanes past the last entry: one of the block's indices,
+            // so that the row's indices can be checked whole
+            let last = &mut self.quads[at + g - 1].j;
+            let j = last[0];
+            last[n % 4..].fill(j);
+        }
         self.used = at + g;
-    }
-
-    /// The block of `n` entries from quad `at`, around `xi` in `x`, and
-    /// the quad of the next block.
-    #[inline(always)]
-    fn block<'a>(
-        &'a self,
-        at: usize,
-        n: usize,
-        xi: Vec2,
-        x: &'a [Vec2],
-    ) -> (simd::Kept<'a>, usize) {
-        let g = n.div_ceil(4);
-        let kept = simd::Kept {
-            quads: &self.quads[at..at + g],
-            len: n,
-            xi,
-            x,
-        };
-        (kept, at + g)
     }
 
     /// Heap bytes per kept entry (a block's quads padded to 4 entries).
@@ -415,25 +402,21 @@ simd::multiversion! {
             // the first phase's call is the first to touch its two rows
             out.fill(Vec2::ZERO);
         }
-        let (mut k, mut at) = (0, 0);
-        for i in base..grid.row_start(row + 1) {
-            let (fl, mi) = ctx.momentum_i(i);
-            let pi = simd::PairI { mi: ctx.m[i - ctx.base], inv_i: ctx.inv_rho[i - ctx.base] };
-            // the quads a few particles ahead, from the second-level cache
-            let ahead = (at + PREFETCH_QUADS).min(kept.used);
-            simd::prefetch(&kept.quads[ahead..(ahead + 2).min(kept.used)]);
-            // the fold of momentum_row over the same blocks
-            let mut own = Vec2::ZERO;
-            while k < kept.blocks.len() && kept.blocks[k].0 == i {
-                let n = kept.blocks[k].1;
-                let (block, next) = kept.block(at, n, ctx.x[i], ctx.x);
-                own += simd::momentum_pairs_kept(&block, nb, &fl, &mi, &pi, out, base);
-                at = next;
-                k += 1;
-            }
-            out[i - base] += own;
+        let end = grid.row_start(row + 1);
+        if base == end {
+            assert!(kept.blocks.is_empty(), "row {row}: lists of other particles kept");
+            return;
         }
-        assert!(k == kept.blocks.len(), "row {row}: lists of other particles kept");
+        // the fold of momentum_row over the same blocks, particle by
+        // particle (the fields of i as momentum_i gives them)
+        let (fl, c) = ctx.momentum_i(base);
+        let lists = simd::KeptRow {
+            particles: base..end,
+            blocks: &kept.blocks,
+            quads: &kept.quads[..kept.used],
+            x: ctx.x,
+        };
+        simd::momentum_row_kept(&lists, nb, &fl, &c, out, base);
     }
 }
 
