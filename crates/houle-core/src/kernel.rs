@@ -151,6 +151,15 @@ impl Kernel {
         }
     }
 
+    /// For the Wendland C2 kernel, `(c, 1/h)` of its gradient factor
+    /// `c·(a·a·a)`, `a = 1 − 0.5·(√r²·(1/h))` (the operations of
+    /// [`Kernel::grad_factors`], in their order: the same values from
+    /// the same r²); `None` for another kernel.
+    #[inline]
+    pub fn wendland_factor_consts(&self) -> Option<(Real, Real)> {
+        (self.kind == KernelKind::WendlandC2).then(|| (self.wendland_c(), self.inv_h))
+    }
+
     /// `−5·σ/h²`, the constant of the Wendland C2 gradient factor.
     #[inline(always)]
     fn wendland_c(&self) -> Real {

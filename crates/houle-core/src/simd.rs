@@ -14,6 +14,7 @@
 //! why it is sound; the safe wrappers check every bound first.
 #![allow(unsafe_code)]
 
+use crate::kernel::Kernel;
 use crate::neighbors::{Candidates, LIST_CAP, NeighborList};
 use crate::pairs::{BlockPairs, Grad32, SLICE};
 use crate::{Real, Vec2};
@@ -733,19 +734,17 @@ pub fn momentum_pairs(
 }
 
 /// 4 entries of a neighbour block kept from a continuity call for the
-/// momentum call of the same pairs: ∂W/∂r / r and the indices `j` (x_ij
-/// and r² are computed again from the positions, as the sift computed
-/// them).
+/// momentum call of the same pairs: the indices `j` (x_ij, r² and
+/// ∂W/∂r / r are computed again from the positions, as the sift and the
+/// continuity call computed them).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Quad {
-    /// ∂W/∂r / r (1/m⁴).
-    pub f: [Real; 4],
     /// Particle indices.
     pub j: [u32; 4],
 }
 
 /// A kept neighbour block: its first `len` entries in `quads`, around
-/// `xi`, with indices into `x`.
+/// `xi`, with indices into `x`, and the kernel of its factors.
 #[derive(Clone, Copy, Debug)]
 pub struct Kept<'a> {
     /// The entries, 4 to a quad (those past `len` are ignored).
@@ -756,6 +755,8 @@ pub struct Kept<'a> {
     pub xi: Vec2,
     /// The positions the indices point into (m).
     pub x: &'a [Vec2],
+    /// The kernel whose factors ∂W/∂r / r the pairs take.
+    pub kernel: &'a Kernel,
 }
 
 impl Kept<'_> {
@@ -765,9 +766,12 @@ impl Kept<'_> {
     }
 
     /// The block as a [`NeighborList`]: `x_ij = x_i − x_j` and `r² =
-    /// dx·dx + dy·dy` (no FMA), the sift's operations, so the same values.
-    /// Panics if an index is out of `x` or `len` exceeds the quads or
-    /// the list.
+    /// dx·dx + dy·dy` (no FMA), the sift's operations, and the factors
+    /// as the continuity call computes them
+    /// ([`Kernel::grad_factors_lanes`] over whole groups of 8), so the
+    /// same values. Panics if an index is out of `x` or `len` exceeds the
+    /// quads or the list.
+    #[inline(always)]
     pub fn unpack(&self, nb: &mut NeighborList) {
         assert!(self.len <= 4 * self.quads.len() && self.len <= LIST_CAP);
         for (k, j) in self.js().enumerate() {
@@ -775,11 +779,13 @@ impl Kept<'_> {
             nb.dx[k] = d.x;
             nb.dy[k] = d.y;
             nb.r2[k] = d.x * d.x + d.y * d.y;
-            nb.f[k] = self.quads[k / 4].f[k % 4];
             nb.j[k] = j;
         }
         nb.len = self.len;
         nb.bound = self.x.len();
+        let n8 = self.len.div_ceil(8) * 8;
+        self.kernel
+            .grad_factors_lanes(&nb.r2[..n8], &mut nb.f[..n8]);
     }
 }
 
@@ -817,6 +823,8 @@ pub struct KeptRow<'a> {
     pub quads: &'a [Quad],
     /// The positions the indices point into (m).
     pub x: &'a [Vec2],
+    /// The kernel whose factors ∂W/∂r / r the pairs take.
+    pub kernel: &'a Kernel,
 }
 
 impl MomentumI {
@@ -861,7 +869,9 @@ pub fn momentum_row_kept(
     );
     #[cfg(target_arch = "x86_64")]
     {
-        if avx2() && !avx512() && row.x.len() < GATHER_LIMIT && r.start < r.end {
+        let wendland = row.kernel.wendland_factor_consts();
+        let fits = avx2() && !avx512() && row.x.len() < GATHER_LIMIT && r.start < r.end;
+        if let (true, Some(wc)) = (fits, wendland) {
             let used: usize = row.blocks.iter().map(|&(_, n)| n.div_ceil(4)).sum();
             let quads = &row.quads[..used];
             let (lo, hi) = quads_span(quads);
@@ -889,7 +899,7 @@ pub fn momentum_row_kept(
                 };
                 // SAFETY: AVX2 and FMA are present; every index the loop
                 // reads (the particles' and the quads') was checked above.
-                let k = unsafe { x86::momentum_row_kept_avx2(&row, fl, c, out, base) };
+                let k = unsafe { x86::momentum_row_kept_avx2(&row, wc, fl, c, out, base) };
                 assert!(k == row.blocks.len(), "blocks of particles outside the row");
                 return;
             }
@@ -911,6 +921,7 @@ pub fn momentum_row_kept(
                 len: n,
                 xi: row.x[i],
                 x: row.x,
+                kernel: row.kernel,
             };
             own += momentum_pairs_kept(&kept, nb, fl, &mi, &pi, out, base);
             at += g;
@@ -2471,10 +2482,11 @@ mod x86 {
 
     /// [`momentum_row_kept`](super::momentum_row_kept) with AVX2: for each
     /// particle of the row and each of its blocks, 4 entries per step as
-    /// [`momentum_avx2`], reading the kept quads in place (`x_j` fetched
+    /// [`momentum_avx2`], reading the kept indices in place (`x_j` fetched
     /// with the other neighbour fields, `x_i − x_j` and `dx·dx + dy·dy`
-    /// computed as the sift computed them). Returns the number of blocks
-    /// taken (those of the row's particles).
+    /// computed as the sift computed them, and the Wendland factor from
+    /// r² with `(c, 1/h)` = `wc` as the continuity call computed it).
+    /// Returns the number of blocks taken (those of the row's particles).
     ///
     /// # Safety
     /// AVX2 and FMA; `row.quads` holds exactly the quads of `row.blocks`;
@@ -2484,6 +2496,7 @@ mod x86 {
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn momentum_row_kept_avx2(
         row: &KeptRow<'_>,
+        (wc, inv_h): (Real, Real),
         fl: &FluidView<'_>,
         c: &MomentumI,
         out: &mut [Vec2],
@@ -2492,6 +2505,8 @@ mod x86 {
         let (blocks, quads) = (row.blocks, row.quads);
         let xp = row.x.as_ptr() as *const f64;
         let zero = _mm256_setzero_pd();
+        let (wc, inv_h) = (_mm256_set1_pd(wc), _mm256_set1_pd(inv_h));
+        let (half, one) = (_mm256_set1_pd(0.5), _mm256_set1_pd(1.0));
         let (mut k, mut at) = (0, 0);
         for i in row.particles.clone() {
             // SAFETY: per the function's contract, i lies in the view's
@@ -2542,12 +2557,15 @@ mod x86 {
                         // as the sift: x_i − x_j, then dx·dx + dy·dy (no FMA)
                         let dx = _mm256_sub_pd(xix, xjx);
                         let dy = _mm256_sub_pd(xiy, xjy);
-                        let g = Geometry4 {
-                            fw: _mm256_loadu_pd(quad.f.as_ptr()),
-                            dx,
-                            dy,
-                            r2: _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
-                        };
+                        let r2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
+                        // the Wendland factor as the continuity call
+                        // computed it: c·(a·a·a), a = 1 − 0.5·(√r²·(1/h))
+                        let a = _mm256_sub_pd(
+                            one,
+                            _mm256_mul_pd(half, _mm256_mul_pd(_mm256_sqrt_pd(r2), inv_h)),
+                        );
+                        let fw = _mm256_mul_pd(wc, _mm256_mul_pd(_mm256_mul_pd(a, a), a));
+                        let g = Geometry4 { fw, dx, dy, r2 };
                         let [sx, sy, tx, ty] = momentum_half(&kk, fl, &jl, cnt, g);
                         acc[0] = _mm256_add_pd(acc[0], sx);
                         acc[1] = _mm256_add_pd(acc[1], sy);
@@ -3034,6 +3052,18 @@ mod tests {
 
     /// What the pair-loop tests know of particle `i` for the momentum
     /// loops, with kinematic viscosity `nu`.
+    /// A kernel whose support `2h` is `r` (Wendland C2 or the cubic
+    /// spline).
+    fn test_kernel(wendland: bool, r: Real) -> Kernel {
+        use crate::kernel::KernelKind;
+        let kind = if wendland {
+            KernelKind::WendlandC2
+        } else {
+            KernelKind::CubicSpline
+        };
+        Kernel::new(kind, 0.5 * r)
+    }
+
     fn momentum_i(nu: Real) -> MomentumI {
         MomentumI {
             vi: Vec2::new(0.3, -0.2),
@@ -3227,10 +3257,11 @@ mod tests {
     }
 
     proptest! {
-        /// A kept block (factors and indices; x_ij and r² computed again
-        /// from the positions) gives the sums and mirrored terms of the
-        /// sifted block it was kept from, bit for bit, on every path this
-        /// CPU has, whatever the kept quads hold past the block's end.
+        /// A kept block (its indices; x_ij, r² and the kernel factors
+        /// computed again from the positions) gives the sums and mirrored
+        /// terms of the sifted block it was kept from, bit for bit, on
+        /// every path this CPU has, whatever the kept quads hold past the
+        /// block's end, for both kernels.
         #[test]
         fn kept_momentum_matches_sifted(
             pts in prop::collection::vec((-1.0f64..1.0, -1.0f64..1.0), 1..120),
@@ -3239,6 +3270,7 @@ mod tests {
             seed in any::<u64>(),
             nu in prop_oneof![Just(0.0), 1e-6f64..1e-2],
             junk in any::<u32>(),
+            wendland in any::<bool>(),
         ) {
             let x: Vec<Vec2> = pts.into_iter().map(|(a, b)| Vec2::new(a, b)).collect();
             let xi = Vec2::new(xi.0, xi.1);
@@ -3248,14 +3280,11 @@ mod tests {
             let n = compact_scalar(xi, &x, 0, len, r * r, &mut nb).min(LIST_CAP);
             nb.len = n;
             nb.bound = len;
-            for k in 0..n {
-                nb.f[k] = -1e3 * (1.0 + (k as Real).sin());
-            }
+            let kernel = test_kernel(wendland, r);
+            kernel.grad_factors(&nb.r2[..n], &mut nb.f[..n]);
             let mut quads = vec![Quad::default(); n.div_ceil(4)];
             for k in 0..4 * quads.len() {
-                let used = k < n;
-                quads[k / 4].f[k % 4] = if used { nb.f[k] } else { Real::NAN };
-                quads[k / 4].j[k % 4] = if used { nb.j[k] } else { junk };
+                quads[k / 4].j[k % 4] = if k < n { nb.j[k] } else { junk };
             }
             let fl = FluidView {
                 base: 0,
@@ -3267,7 +3296,7 @@ mod tests {
             let mut want_out = vec![Vec2::new(0.25, -1.0); len];
             let want = momentum_pairs(&nb, &fl, &mi, &pi, &mut want_out, 0);
             set_enabled(true);
-            let kept = Kept { quads: &quads, len: n, xi, x: &x };
+            let kept = Kept { quads: &quads, len: n, xi, x: &x, kernel: &kernel };
             for isa in paths() {
                 set_widest(isa);
                 let mut scratch = NeighborList::default();
@@ -3285,9 +3314,11 @@ mod tests {
     proptest! {
         /// The momentum call of a row on its kept blocks (one or two a
         /// particle, of the neighbours after it, some empty; the lanes
-        /// past a block's end holding one of its indices and NaN factors)
-        /// gives each particle's sum and the mirrored terms of the calls
-        /// on the sifted blocks, bit for bit, on every path this CPU has.
+        /// past a block's end holding one of its indices) gives each
+        /// particle's sum and the mirrored terms of the calls on the
+        /// sifted blocks, bit for bit, on every path this CPU has, for
+        /// both kernels (the AVX2 path computes the Wendland factors in
+        /// its loop; the cubic spline's go through the neighbour list).
         #[test]
         fn kept_row_matches_sifted_blocks(
             pts in prop::collection::vec((-1.0f64..1.0, -1.0f64..1.0), 2..90),
@@ -3296,6 +3327,7 @@ mod tests {
             seed in any::<u64>(),
             nu in prop_oneof![Just(0.0), 1e-6f64..1e-2],
             split in 0usize..6,
+            wendland in any::<bool>(),
         ) {
             let x: Vec<Vec2> = pts.into_iter().map(|(a, b)| Vec2::new(a, b)).collect();
             let len = x.len();
@@ -3306,6 +3338,7 @@ mod tests {
             };
             let c = momentum_i(nu);
             let row = first.min(len - 1)..len;
+            let kernel = test_kernel(wendland, r);
             // the blocks: the neighbours after i, in one block or split
             let mut sifted = Vec::new();
             let (mut blocks, mut quads) = (Vec::new(), Vec::new());
@@ -3323,17 +3356,16 @@ mod tests {
                         nb.dy[k - s0] = all.dy[k];
                         nb.r2[k - s0] = all.r2[k];
                         nb.j[k - s0] = all.j[k];
-                        nb.f[k - s0] = -1e3 * (1.0 + (k as Real).sin());
                     }
                     nb.len = s1 - s0;
                     nb.bound = len;
+                    kernel.grad_factors(&nb.r2[..nb.len], &mut nb.f[..nb.len]);
                     blocks.push((i, nb.len));
                     for q in 0..nb.len.div_ceil(4) {
                         let mut quad = Quad::default();
                         for l in 0..4 {
                             let k = 4 * q + l;
                             let used = k < nb.len;
-                            quad.f[l] = if used { nb.f[k] } else { Real::NAN };
                             quad.j[l] = if used { nb.j[k] } else { nb.j[(k * 7) % nb.len] };
                         }
                         quads.push(quad);
@@ -3355,7 +3387,9 @@ mod tests {
                 want[i] += own;
             }
             set_enabled(true);
-            let kept = KeptRow { particles: row, blocks: &blocks, quads: &quads, x: &x };
+            let kept = KeptRow {
+                particles: row, blocks: &blocks, quads: &quads, x: &x, kernel: &kernel,
+            };
             for isa in paths() {
                 set_widest(isa);
                 let mut scratch = NeighborList::default();

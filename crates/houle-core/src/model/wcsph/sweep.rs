@@ -15,9 +15,9 @@ use std::cell::RefCell;
 use std::time::Instant;
 
 /// The neighbour blocks of one row's particles as its continuity call
-/// sifted them (indices and ∂W/∂r / r, 4 entries to a [`simd::Quad`];
-/// `x_ij` and r² are computed again from the positions, the same
-/// operations as the sift's), for its momentum call.
+/// sifted them (their indices, 4 to a [`simd::Quad`]; `x_ij`, r² and
+/// ∂W/∂r / r are computed again from the positions, the same operations
+/// as the sift's and the continuity call's), for its momentum call.
 #[derive(Default)]
 pub(super) struct RowLists {
     /// The row whose lists the slot holds.
@@ -37,7 +37,7 @@ impl RowLists {
         self.used = 0;
     }
 
-    /// Keep particle `i`'s block `nb` (its factors in `nb.f`).
+    /// Keep particle `i`'s block `nb` (its indices).
     #[inline(always)]
     pub(super) fn push(&mut self, i: usize, nb: &NeighborList) {
         let (n, at) = (nb.len, self.used);
@@ -55,7 +55,6 @@ impl RowLists {
         simd::prefetch_write(&mut self.quads[ahead..end]);
         for (k, dst) in self.quads[at..at + g].iter_mut().enumerate() {
             let e = 4 * k;
-            dst.f.copy_from_slice(&nb.f[e..e + 4]);
             dst.j.copy_from_slice(&nb.j[e..e + 4]);
         }
         if !n.is_multiple_of(4) {
@@ -88,10 +87,13 @@ thread_local! {
 const ENTRIES_PER_PARTICLE: usize = 16;
 
 /// The kept lists may cost at most this many bytes per fluid particle, as
-/// [`worth_it`] estimates them (about 1.3× what they take): the step holds
-/// 155–189 bytes a particle without them (`houle bench`: 1M to 10k
-/// particles), and must stay within 200.
-const LIST_BYTES_PER_PARTICLE: usize = 12;
+/// [`worth_it`] estimates them (their indices only; with the blocks'
+/// counts they take about as much): the step holds 155–189 bytes a
+/// particle without them (`houle bench`: 1M to 10k particles), and must
+/// stay within 200. The standard dam break then sweeps from about 6 000
+/// particles on 1 thread and 26 000 on 2 (at 10k on 2 threads the lists
+/// would take the step past 200 bytes a particle).
+const LIST_BYTES_PER_PARTICLE: usize = 8;
 
 /// A thread's kept lists must fit in this many bytes. They are read back
 /// two rows after they were written, from the second- or third-level
@@ -415,6 +417,7 @@ simd::multiversion! {
             blocks: &kept.blocks,
             quads: &kept.quads[..kept.used],
             x: ctx.x,
+            kernel: &ctx.c.k,
         };
         simd::momentum_row_kept(&lists, nb, &fl, &c, out, base);
     }
