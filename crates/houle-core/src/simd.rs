@@ -734,13 +734,13 @@ pub fn momentum_pairs(
 }
 
 /// 4 entries of a neighbour block kept from a continuity call for the
-/// momentum call of the same pairs: the indices `j` (x_ij, r² and
-/// ∂W/∂r / r are computed again from the positions, as the sift and the
-/// continuity call computed them).
+/// momentum call of the same pairs: the indices `j`, as offsets from a
+/// base index (x_ij, r² and ∂W/∂r / r are computed again from the
+/// positions, as the sift and the continuity call computed them).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Quad {
-    /// Particle indices.
-    pub j: [u32; 4],
+    /// Particle indices less the base.
+    pub j: [u16; 4],
 }
 
 /// A kept neighbour block: its first `len` entries in `quads`, around
@@ -757,12 +757,19 @@ pub struct Kept<'a> {
     pub x: &'a [Vec2],
     /// The kernel whose factors ∂W/∂r / r the pairs take.
     pub kernel: &'a Kernel,
+    /// The index the quads' offsets are from.
+    pub base: u32,
 }
 
 impl Kept<'_> {
     /// The indices of the block's entries.
     fn js(&self) -> impl Iterator<Item = u32> + '_ {
-        self.quads.iter().flat_map(|q| q.j).take(self.len)
+        let base = self.base;
+        self.quads
+            .iter()
+            .flat_map(|q| q.j)
+            .take(self.len)
+            .map(move |o| base + o as u32)
     }
 
     /// The block as a [`NeighborList`]: `x_ij = x_i − x_j` and `r² =
@@ -816,7 +823,7 @@ pub struct KeptRow<'a> {
     pub particles: std::ops::Range<usize>,
     /// Particle and entry count of each block, in call order (a
     /// particle's blocks one after the other).
-    pub blocks: &'a [(usize, usize)],
+    pub blocks: &'a [(u32, u32)],
     /// The blocks' quads, each block from a new quad; the lanes of a
     /// block's last quad past its entries hold indices too (any of the
     /// block's: they are checked but not read).
@@ -825,6 +832,8 @@ pub struct KeptRow<'a> {
     pub x: &'a [Vec2],
     /// The kernel whose factors ∂W/∂r / r the pairs take.
     pub kernel: &'a Kernel,
+    /// The index the quads' offsets are from.
+    pub base: u32,
 }
 
 impl MomentumI {
@@ -872,16 +881,28 @@ pub fn momentum_row_kept(
         let wendland = row.kernel.wendland_factor_consts();
         let fits = avx2() && !avx512() && row.x.len() < GATHER_LIMIT && r.start < r.end;
         if let (true, Some(wc)) = (fits, wendland) {
-            let used: usize = row.blocks.iter().map(|&(_, n)| n.div_ceil(4)).sum();
+            let used: usize = row
+                .blocks
+                .iter()
+                .map(|&(_, n)| (n as usize).div_ceil(4))
+                .sum();
             let quads = &row.quads[..used];
             let (lo, hi) = quads_span(quads);
+            let jbase = row.base as usize;
+            let (lo, hi) = (jbase + lo as usize, jbase + hi as usize);
             let empty = quads.is_empty();
             assert!(
-                empty || (hi as usize) < row.x.len(),
+                empty || hi < row.x.len(),
                 "neighbour {hi} out of the positions"
             );
-            // the row's own particles and its neighbours
-            let (lo, hi) = (lo.min(r.start as u32), hi.max((r.end - 1) as u32));
+            // the row's own particles and its neighbours (below x.len(),
+            // so below 2^30; an empty row's span is its particles')
+            let (lo, hi) = if empty {
+                (r.start, r.end - 1)
+            } else {
+                (lo.min(r.start), hi.max(r.end - 1))
+            };
+            let (lo, hi) = (lo as u32, hi as u32);
             fl.check_span(false, 0, Some((lo, hi)), true, false);
             let window = Mirror {
                 pi: PairI {
@@ -913,8 +934,8 @@ pub fn momentum_row_kept(
             inv_i: fl.inv_rho[i - fl.base],
         };
         let mut own = Vec2::ZERO;
-        while k < row.blocks.len() && row.blocks[k].0 == i {
-            let n = row.blocks[k].1;
+        while k < row.blocks.len() && row.blocks[k].0 as usize == i {
+            let n = row.blocks[k].1 as usize;
             let g = n.div_ceil(4);
             let kept = Kept {
                 quads: &row.quads[at..at + g],
@@ -922,6 +943,7 @@ pub fn momentum_row_kept(
                 xi: row.x[i],
                 x: row.x,
                 kernel: row.kernel,
+                base: row.base,
             };
             own += momentum_pairs_kept(&kept, nb, fl, &mi, &pi, out, base);
             at += g;
@@ -932,11 +954,11 @@ pub fn momentum_row_kept(
     assert!(k == row.blocks.len(), "blocks of particles outside the row");
 }
 
-/// The extreme indices of every lane of `quads` (`(u32::MAX, 0)` when
+/// The extreme offsets of every lane of `quads` (`(u16::MAX, 0)` when
 /// empty), in a loop the compiler vectorises.
 #[inline(always)]
 fn quads_span(quads: &[Quad]) -> (u32, u32) {
-    let (mut lo, mut hi) = ([u32::MAX; 4], [0u32; 4]);
+    let (mut lo, mut hi) = ([u16::MAX; 4], [0u16; 4]);
     for quad in quads {
         for l in 0..4 {
             lo[l] = lo[l].min(quad.j[l]);
@@ -944,8 +966,8 @@ fn quads_span(quads: &[Quad]) -> (u32, u32) {
         }
     }
     (
-        lo.into_iter().fold(u32::MAX, u32::min),
-        hi.into_iter().fold(0, u32::max),
+        lo.into_iter().fold(u16::MAX, u16::min) as u32,
+        hi.into_iter().fold(0, u16::max) as u32,
     )
 }
 
@@ -2502,7 +2524,7 @@ mod x86 {
         out: &mut [Vec2],
         base: usize,
     ) -> usize {
-        let (blocks, quads) = (row.blocks, row.quads);
+        let (blocks, quads, jbase) = (row.blocks, row.quads, row.base);
         let xp = row.x.as_ptr() as *const f64;
         let zero = _mm256_setzero_pd();
         let (wc, inv_h) = (_mm256_set1_pd(wc), _mm256_set1_pd(inv_h));
@@ -2538,13 +2560,14 @@ mod x86 {
             let ahead = (at + KEPT_PREFETCH_QUADS).min(quads.len());
             super::prefetch(&quads[ahead..(ahead + 2).min(quads.len())]);
             let mut own = Vec2::ZERO;
-            while k < blocks.len() && blocks[k].0 == i {
-                let len = blocks[k].1;
+            while k < blocks.len() && blocks[k].0 as usize == i {
+                let len = blocks[k].1 as usize;
                 let g = len.div_ceil(4);
                 let mut acc = [[zero; 2]; 2];
                 for (q, quad) in quads[at..at + g].iter().enumerate() {
                     let acc = &mut acc[q % 2];
-                    let (js, jl, cnt) = indices4(&quad.j, 0, len - 4 * q, fl.base);
+                    let j = quad.j.map(|o| jbase + o as u32);
+                    let (js, jl, cnt) = indices4(&j, 0, len - 4 * q, fl.base);
                     let mut jg = [0usize; 4];
                     for (l, o) in jg.iter_mut().enumerate() {
                         *o = if l < cnt { js[l] as usize } else { 0 };
@@ -3269,7 +3292,7 @@ mod tests {
             r in 0.05f64..1.5,
             seed in any::<u64>(),
             nu in prop_oneof![Just(0.0), 1e-6f64..1e-2],
-            junk in any::<u32>(),
+            junk in any::<u16>(),
             wendland in any::<bool>(),
         ) {
             let x: Vec<Vec2> = pts.into_iter().map(|(a, b)| Vec2::new(a, b)).collect();
@@ -3284,7 +3307,7 @@ mod tests {
             kernel.grad_factors(&nb.r2[..n], &mut nb.f[..n]);
             let mut quads = vec![Quad::default(); n.div_ceil(4)];
             for k in 0..4 * quads.len() {
-                quads[k / 4].j[k % 4] = if k < n { nb.j[k] } else { junk };
+                quads[k / 4].j[k % 4] = if k < n { nb.j[k] as u16 } else { junk };
             }
             let fl = FluidView {
                 base: 0,
@@ -3296,7 +3319,7 @@ mod tests {
             let mut want_out = vec![Vec2::new(0.25, -1.0); len];
             let want = momentum_pairs(&nb, &fl, &mi, &pi, &mut want_out, 0);
             set_enabled(true);
-            let kept = Kept { quads: &quads, len: n, xi, x: &x, kernel: &kernel };
+            let kept = Kept { quads: &quads, len: n, xi, x: &x, kernel: &kernel, base: 0 };
             for isa in paths() {
                 set_widest(isa);
                 let mut scratch = NeighborList::default();
@@ -3360,13 +3383,15 @@ mod tests {
                     nb.len = s1 - s0;
                     nb.bound = len;
                     kernel.grad_factors(&nb.r2[..nb.len], &mut nb.f[..nb.len]);
-                    blocks.push((i, nb.len));
+                    blocks.push((i as u32, nb.len as u32));
                     for q in 0..nb.len.div_ceil(4) {
                         let mut quad = Quad::default();
                         for l in 0..4 {
                             let k = 4 * q + l;
                             let used = k < nb.len;
-                            quad.j[l] = if used { nb.j[k] } else { nb.j[(k * 7) % nb.len] };
+                            let j = if used { nb.j[k] } else { nb.j[(k * 7) % nb.len] };
+                            // offsets from the row's first particle
+                            quad.j[l] = (j as usize - row.start) as u16;
                         }
                         quads.push(quad);
                     }
@@ -3388,6 +3413,7 @@ mod tests {
             }
             set_enabled(true);
             let kept = KeptRow {
+                base: row.start as u32,
                 particles: row, blocks: &blocks, quads: &quads, x: &x, kernel: &kernel,
             };
             for isa in paths() {

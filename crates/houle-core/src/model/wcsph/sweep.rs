@@ -15,15 +15,20 @@ use std::cell::RefCell;
 use std::time::Instant;
 
 /// The neighbour blocks of one row's particles as its continuity call
-/// sifted them (their indices, 4 to a [`simd::Quad`]; `x_ij`, r² and
-/// ∂W/∂r / r are computed again from the positions, the same operations
-/// as the sift's and the continuity call's), for its momentum call.
+/// sifted them (their indices less the row's first, 4 to a
+/// [`simd::Quad`]; `x_ij`, r² and ∂W/∂r / r are computed again from the
+/// positions, the same operations as the sift's and the continuity
+/// call's), for its momentum call.
 #[derive(Default)]
 pub(super) struct RowLists {
     /// The row whose lists the slot holds.
     row: Option<usize>,
     /// Particle and entry count of each block, in call order.
-    blocks: Vec<(usize, usize)>,
+    blocks: Vec<(u32, u32)>,
+    /// The row's first particle, the base of the quads' offsets (a row's
+    /// forward neighbours lie in it and the next row: [`worth_it`] keeps
+    /// two rows within `u16::MAX` particles).
+    base: usize,
     /// Quads in use.
     used: usize,
     /// The quads.
@@ -31,8 +36,9 @@ pub(super) struct RowLists {
 }
 
 impl RowLists {
-    fn start(&mut self, row: usize) {
+    fn start(&mut self, row: usize, base: usize) {
         self.row = Some(row);
+        self.base = base;
         self.blocks.clear();
         self.used = 0;
     }
@@ -45,18 +51,32 @@ impl RowLists {
         if self.quads.len() < at + g {
             // grow to what is needed and a little more (kept from step to
             // step: no allocation once warm)
-            self.quads.reserve_exact(at + g + 128 - self.quads.len());
-            self.quads.resize(at + g + 128, simd::Quad::default());
+            self.quads.reserve_exact(at + g + 32 - self.quads.len());
+            self.quads.resize(at + g + 32, simd::Quad::default());
         }
-        self.blocks.push((i, n));
+        // (i and n below 2^32: the positions are fewer than 2^30)
+        self.blocks.push((i as u32, n as u32));
         // the quads a few particles ahead, owned before they are written
         let ahead = (at + PREFETCH_QUADS).min(self.quads.len());
         let end = (ahead + 2).min(self.quads.len());
         simd::prefetch_write(&mut self.quads[ahead..end]);
+        // the offsets from the base, checked to fit on the block's entries
+        // (an offset past u16::MAX or below 0, wrapped, has a bit above
+        // the 16th); the lanes past the last entry are set below
+        let base = self.base as u32;
+        let mut high = 0;
         for (k, dst) in self.quads[at..at + g].iter_mut().enumerate() {
             let e = 4 * k;
-            dst.j.copy_from_slice(&nb.j[e..e + 4]);
+            for l in 0..4 {
+                let d = nb.j[e + l].wrapping_sub(base);
+                dst.j[l] = d as u16;
+                high |= if e + l < n { d } else { 0 };
+            }
         }
+        assert!(
+            high <= u16::MAX as u32,
+            "a neighbour not within u16::MAX of {base}"
+        );
         if !n.is_multiple_of(4) {
             // the lanes past the last entry: one of the block's indices,
             // so that the row's indices can be checked whole
@@ -87,12 +107,12 @@ thread_local! {
 const ENTRIES_PER_PARTICLE: usize = 16;
 
 /// The kept lists may cost at most this many bytes per fluid particle, as
-/// [`worth_it`] estimates them (their indices only; with the blocks'
-/// counts they take about as much): the step holds 155–189 bytes a
-/// particle without them (`houle bench`: 1M to 10k particles), and must
-/// stay within 200. The standard dam break then sweeps from about 6 000
-/// particles on 1 thread and 26 000 on 2 (at 10k on 2 threads the lists
-/// would take the step past 200 bytes a particle).
+/// [`worth_it`] estimates them (their offsets only, 2 bytes an entry;
+/// with the blocks' counts and some slack they take up to about twice
+/// that): the step holds 154–189 bytes a particle without them (`houle
+/// bench`: 1M to 10k particles), and must stay within 200 (at 10k on 2
+/// threads it holds 195 with them). The standard dam break then sweeps
+/// from a few thousand particles on 1 or 2 threads.
 const LIST_BYTES_PER_PARTICLE: usize = 8;
 
 /// A thread's kept lists must fit in this many bytes. They are read back
@@ -118,7 +138,9 @@ pub(super) fn worth_it(s: &State) -> bool {
         .max()
         .unwrap_or(0);
     let per_thread = 4 * widest * ENTRIES_PER_PARTICLE * RowLists::ENTRY_BYTES;
-    per_thread <= LIST_BYTES_PER_THREAD
+    // a row's neighbours within u16::MAX of its first particle
+    2 * widest <= u16::MAX as usize
+        && per_thread <= LIST_BYTES_PER_THREAD
         && par::threads() * per_thread <= LIST_BYTES_PER_PARTICLE * s.fluid.len()
 }
 
@@ -234,7 +256,7 @@ impl Shared<'_> {
                         if keep {
                             RING.with(|ring| {
                                 let slot = &mut ring.borrow_mut()[r % 4];
-                                slot.start(r);
+                                slot.start(r, grid.row_start(r));
                                 continuity_row(&ctx, nb, fc, r, out, Some(slot));
                             });
                         } else {
@@ -418,6 +440,7 @@ simd::multiversion! {
             quads: &kept.quads[..kept.used],
             x: ctx.x,
             kernel: &ctx.c.k,
+            base: kept.base as u32,
         };
         simd::momentum_row_kept(&lists, nb, &fl, &c, out, base);
     }
