@@ -2512,9 +2512,10 @@ mod x86 {
     ///
     /// # Safety
     /// AVX2 and FMA; `row.quads` holds exactly the quads of `row.blocks`;
-    /// the particles of the row and every index of the quads (every
-    /// lane) lie in `row.x`, in the view's arrays (from `fl.base` on) and
-    /// in `base..base + out.len()`; `row.x` is not empty.
+    /// the particles of the row and every index the quads give (`row.base`
+    /// plus the offset of every lane) lie in `row.x`, in the view's arrays
+    /// (from `fl.base` on) and in `base..base + out.len()`; `row.x` is not
+    /// empty.
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn momentum_row_kept_avx2(
         row: &KeptRow<'_>,
