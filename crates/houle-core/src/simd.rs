@@ -815,6 +815,10 @@ pub fn momentum_pairs_kept(
     momentum_pairs(nb, fl, c, pi, out, base)
 }
 
+/// How far ahead (in quads of 4 entries, about 3 a particle) the kept
+/// lists are prefetched, as they are written and as they are read.
+pub const KEPT_PREFETCH_QUADS: usize = 12;
+
 /// The kept blocks of a row of particles, one after the other in call
 /// order, for [`momentum_row_kept`].
 #[derive(Clone, Debug)]
@@ -2532,23 +2536,12 @@ mod x86 {
         let (half, one) = (_mm256_set1_pd(0.5), _mm256_set1_pd(1.0));
         let (mut k, mut at) = (0, 0);
         for i in row.particles.clone() {
-            // SAFETY: per the function's contract, i lies in the view's
-            // arrays, in out's window and in x.
-            let (mi, pi, xi) = unsafe {
-                let il = i - fl.base;
-                let mi = MomentumI {
-                    vi: *fl.v.get_unchecked(il),
-                    rhoi: *fl.rho.get_unchecked(il),
-                    pi: *fl.p.get_unchecked(il),
-                    inv_i: *fl.inv_rho.get_unchecked(il),
-                    ..*c
-                };
-                let pi = PairI {
-                    mi: *fl.m.get_unchecked(il),
-                    inv_i: mi.inv_i,
-                };
-                (mi, pi, *row.x.get_unchecked(i))
+            let mi = MomentumI::at(fl, i, c);
+            let pi = PairI {
+                mi: fl.m[i - fl.base],
+                inv_i: mi.inv_i,
             };
+            let xi = row.x[i];
             let kk = MomentumK::new(&mi);
             let (xix, xiy) = (_mm256_set1_pd(xi.x), _mm256_set1_pd(xi.y));
             let m_i = _mm256_set1_pd(pi.mi);
@@ -2607,10 +2600,6 @@ mod x86 {
         }
         k
     }
-
-    /// How far ahead (in quads of 4 entries, about 3 a particle) the row
-    /// loop prefetches the kept quads.
-    const KEPT_PREFETCH_QUADS: usize = 12;
 
     /// For each mask of 4 lanes, the 32-bit elements of its f64 lanes
     /// moved to the front (`_mm256_permutevar8x32_epi32` indices).

@@ -738,6 +738,15 @@ impl<'a> PassCtx<'a> {
     /// The fluid view and the momentum loop's data of particle `i`.
     #[inline(always)]
     fn momentum_i(&self, i: usize) -> (simd::FluidView<'_>, simd::MomentumI) {
+        let (fl, c) = self.momentum_view();
+        let mi = simd::MomentumI::at(&fl, i, &c);
+        (fl, mi)
+    }
+
+    /// The fluid view of the momentum loop and its pair constants (the
+    /// fields of a particle zero: [`simd::MomentumI::at`] sets them).
+    #[inline(always)]
+    fn momentum_view(&self) -> (simd::FluidView<'_>, simd::MomentumI) {
         let c = &self.c;
         let fl = simd::FluidView {
             base: self.base,
@@ -748,18 +757,17 @@ impl<'a> PassCtx<'a> {
             inv_rho: self.inv_rho,
             grad_rho: &[],
         };
-        let il = i - self.base;
-        let mi = simd::MomentumI {
-            vi: self.v[il],
-            rhoi: self.rho[il],
-            pi: self.p[il],
-            inv_i: self.inv_rho[il],
+        let pair = simd::MomentumI {
+            vi: Vec2::ZERO,
+            rhoi: 0.0,
+            pi: 0.0,
+            inv_i: 0.0,
             alpha_c0_h: c.alpha * c.c0 * c.h,
             eta2: c.eta2,
             nu: c.nu,
             eta2_nu: c.eta2_nu,
         };
-        (fl, mi)
+        (fl, pair)
     }
 }
 

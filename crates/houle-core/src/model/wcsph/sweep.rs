@@ -57,7 +57,7 @@ impl RowLists {
         // (i and n below 2^32: the positions are fewer than 2^30)
         self.blocks.push((i as u32, n as u32));
         // the quads a few particles ahead, owned before they are written
-        let ahead = (at + PREFETCH_QUADS).min(self.quads.len());
+        let ahead = (at + simd::KEPT_PREFETCH_QUADS).min(self.quads.len());
         let end = (ahead + 2).min(self.quads.len());
         simd::prefetch_write(&mut self.quads[ahead..end]);
         // the offsets from the base, checked to fit on the block's entries
@@ -90,10 +90,6 @@ impl RowLists {
     /// Heap bytes per kept entry (a block's quads padded to 4 entries).
     const ENTRY_BYTES: usize = std::mem::size_of::<simd::Quad>() / 4;
 }
-
-/// How far ahead (in quads of 4 entries, about 3 a particle) the
-/// momentum call prefetches the kept lists.
-const PREFETCH_QUADS: usize = 12;
 
 thread_local! {
     /// Each thread's ring of 4 rows' lists (slot `row % 4`: a band holds
@@ -426,16 +422,11 @@ simd::multiversion! {
             // the first phase's call is the first to touch its two rows
             out.fill(Vec2::ZERO);
         }
-        let end = grid.row_start(row + 1);
-        if base == end {
-            assert!(kept.blocks.is_empty(), "row {row}: lists of other particles kept");
-            return;
-        }
         // the fold of momentum_row over the same blocks, particle by
         // particle (the fields of i as momentum_i gives them)
-        let (fl, c) = ctx.momentum_i(base);
+        let (fl, c) = ctx.momentum_view();
         let lists = simd::KeptRow {
-            particles: base..end,
+            particles: base..grid.row_start(row + 1),
             blocks: &kept.blocks,
             quads: &kept.quads[..kept.used],
             x: ctx.x,
