@@ -2560,15 +2560,14 @@ mod x86 {
                 let mut acc = [[zero; 2]; 2];
                 for (q, quad) in quads[at..at + g].iter().enumerate() {
                     let acc = &mut acc[q % 2];
-                    let j = quad.j.map(|o| jbase + o as u32);
-                    let (js, jl, cnt) = indices4(&j, 0, len - 4 * q, fl.base);
-                    let mut jg = [0usize; 4];
-                    for (l, o) in jg.iter_mut().enumerate() {
-                        *o = if l < cnt { js[l] as usize } else { 0 };
-                    }
+                    // every lane an index of the block (the padding lanes
+                    // repeat one): no selection on the count
+                    let js = quad.j.map(|o| jbase + o as u32);
+                    let jg = js.map(|j| j as usize);
+                    let jl = jg.map(|j| j - fl.base);
+                    let cnt = (len - 4 * q).min(4);
                     // SAFETY: per the function's contract (x holds 2 f64
-                    // per index; the masked-out lanes read index 0 of a
-                    // non-empty array).
+                    // per index).
                     unsafe {
                         let (xjx, xjy) = fetch4_xy(xp, &jg);
                         // as the sift: x_i − x_j, then dx·dx + dy·dy (no FMA)
