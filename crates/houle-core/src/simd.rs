@@ -924,7 +924,15 @@ pub fn momentum_row_kept(
                 };
                 // SAFETY: AVX2 and FMA are present; every index the loop
                 // reads (the particles' and the quads') was checked above.
-                let k = unsafe { x86::momentum_row_kept_avx2(&row, wc, fl, c, out, base) };
+                // (the loop compiled with and without the laminar
+                // division, rather than choosing at every quad)
+                let k = unsafe {
+                    if c.nu == 0.0 {
+                        x86::momentum_row_kept_avx2::<true>(&row, wc, fl, c, out, base)
+                    } else {
+                        x86::momentum_row_kept_avx2::<false>(&row, wc, fl, c, out, base)
+                    }
+                };
                 assert!(k == row.blocks.len(), "blocks of particles outside the row");
                 return;
             }
@@ -2385,7 +2393,7 @@ mod x86 {
     /// arrays.
     #[target_feature(enable = "avx2,fma")]
     #[inline]
-    unsafe fn momentum_half(
+    unsafe fn momentum_half<const INVISCID: bool>(
         k: &MomentumK,
         fl: &FluidView<'_>,
         jl: &[usize; 4],
@@ -2421,7 +2429,7 @@ mod x86 {
         // by r² + η² (positive: r² > 0 in a used lane) returns it
         // unchanged: the division is skipped, the result the same bit for
         // bit
-        let lam = if k.inviscid {
+        let lam = if INVISCID {
             lam
         } else {
             _mm256_div_pd(lam, add(r2, k.eta2_nu))
@@ -2490,7 +2498,11 @@ mod x86 {
                         dy: load4(&nb.dy, k0),
                         r2: load4(&nb.r2, k0),
                     };
-                    let [sx, sy, tx, ty] = momentum_half(&k, fl, &jl, cnt, g);
+                    let [sx, sy, tx, ty] = if k.inviscid {
+                        momentum_half::<true>(&k, fl, &jl, cnt, g)
+                    } else {
+                        momentum_half::<false>(&k, fl, &jl, cnt, g)
+                    };
                     acc[0] = _mm256_add_pd(acc[0], sx);
                     acc[1] = _mm256_add_pd(acc[1], sy);
                     if let Some(m) = &mut mirror {
@@ -2521,7 +2533,7 @@ mod x86 {
     /// (from `fl.base` on) and in `base..base + out.len()`; `row.x` is not
     /// empty.
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn momentum_row_kept_avx2(
+    pub(super) unsafe fn momentum_row_kept_avx2<const INVISCID: bool>(
         row: &KeptRow<'_>,
         (wc, inv_h): (Real, Real),
         fl: &FluidView<'_>,
@@ -2582,7 +2594,7 @@ mod x86 {
                         );
                         let fw = _mm256_mul_pd(wc, _mm256_mul_pd(_mm256_mul_pd(a, a), a));
                         let g = Geometry4 { fw, dx, dy, r2 };
-                        let [sx, sy, tx, ty] = momentum_half(&kk, fl, &jl, cnt, g);
+                        let [sx, sy, tx, ty] = momentum_half::<INVISCID>(&kk, fl, &jl, cnt, g);
                         acc[0] = _mm256_add_pd(acc[0], sx);
                         acc[1] = _mm256_add_pd(acc[1], sy);
                         let (ex, ey) = (_mm256_mul_pd(m_i, tx), _mm256_mul_pd(m_i, ty));
