@@ -471,7 +471,15 @@ fn continuity_sum(
         if avx2() && nb.bound < GATHER_LIMIT && window < GATHER_LIMIT {
             // SAFETY: AVX2 and FMA are present; the indices were checked
             // above.
-            return unsafe { x86::continuity_avx2(nb, fl, c, mirror) };
+            // (the loop compiled with and without the renormalised
+            // term, rather than choosing at every 4 entries)
+            return unsafe {
+                if c.renormalised {
+                    x86::continuity_avx2::<true>(nb, fl, c, mirror)
+                } else {
+                    x86::continuity_avx2::<false>(nb, fl, c, mirror)
+                }
+            };
         }
     }
     lane_sum(continuity_portable(nb, fl, c, mirror))
@@ -2266,7 +2274,7 @@ mod x86 {
     /// # Safety
     /// AVX2 and FMA; as [`continuity_avx512`].
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn continuity_avx2(
+    pub(super) unsafe fn continuity_avx2<const RENORMALISED: bool>(
         nb: &NeighborList,
         fl: &FluidView<'_>,
         c: &ContinuityI,
@@ -2304,7 +2312,7 @@ mod x86 {
                         sub(rhoi, fetch4(fl.rho.as_ptr(), &jl)),
                         add(mul(ghx, dx), mul(ghy, dy)),
                     );
-                    if c.renormalised {
+                    if RENORMALISED {
                         let (gjx, gjy) = fetch4_xy(grad, &jl);
                         let gx = add(set(c.grad_i.x), gjx);
                         let gy = add(set(c.grad_i.y), gjy);
