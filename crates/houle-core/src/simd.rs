@@ -2101,7 +2101,7 @@ mod x86 {
     unsafe fn fetch8_xy(src: *const f64, jl: &[usize; 8]) -> (D8, D8) {
         // SAFETY: per the function's contract.
         unsafe {
-            let at = |l: usize| _mm_loadu_pd(src.add(2 * jl[l]));
+            let at = |l: usize| _mm_loadu_pd(src.wrapping_add(2 * jl[l]));
             let half = |l: usize| {
                 // [x_l, y_l, x_l+2, y_l+2] and [x_l+1, y_l+1, x_l+3, y_l+3]
                 let a = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(at(l)), at(l + 2));
@@ -2174,7 +2174,8 @@ mod x86 {
     unsafe fn fetch4(src: *const f64, jl: &[usize; 4]) -> __m256d {
         // SAFETY: per the function's contract.
         unsafe {
-            let at = |l: usize| *src.add(jl[l]);
+            // (wrapping: `src` may be a shifted base, see `Arrays`)
+            let at = |l: usize| *src.wrapping_add(jl[l]);
             _mm256_set_pd(at(3), at(2), at(1), at(0))
         }
     }
@@ -2188,7 +2189,7 @@ mod x86 {
     unsafe fn fetch4_xy(src: *const f64, jl: &[usize; 4]) -> (__m256d, __m256d) {
         // SAFETY: per the function's contract.
         unsafe {
-            let at = |l: usize| _mm_loadu_pd(src.add(2 * jl[l]));
+            let at = |l: usize| _mm_loadu_pd(src.wrapping_add(2 * jl[l]));
             // [x0, y0, x2, y2] and [x1, y1, x3, y3]
             let a = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(at(0)), at(2));
             let b = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(at(1)), at(3));
@@ -2261,6 +2262,37 @@ mod x86 {
             unsafe {
                 let j = js[l] as usize - m.base;
                 let at = o.add(2 * j);
+                _mm_storeu_pd(at, _mm_sub_pd(_mm_loadu_pd(at), *e));
+            }
+        }
+    }
+
+    /// [`mirror_sub_xy4`] at `o`, a shifted base: `o[2·jo[l]..][..2] −=
+    /// (ex[l], ey[l])` for `l < cnt`.
+    ///
+    /// # Safety
+    /// AVX2; `cnt <= 4`, and every `jo[l]`, `l < cnt`, plus the shift of
+    /// `o` lies in the mirror's window.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn mirror_sub_xy4_at(
+        o: *mut f64,
+        jo: &[usize; 4],
+        cnt: usize,
+        ex: __m256d,
+        ey: __m256d,
+    ) {
+        let (lo, hi) = (_mm256_unpacklo_pd(ex, ey), _mm256_unpackhi_pd(ex, ey));
+        let all = [
+            _mm256_castpd256_pd128(lo),
+            _mm256_castpd256_pd128(hi),
+            _mm256_extractf128_pd::<1>(lo),
+            _mm256_extractf128_pd::<1>(hi),
+        ];
+        for (l, e) in all.iter().enumerate().take(cnt) {
+            // SAFETY: per the function's contract.
+            unsafe {
+                let at = o.wrapping_add(2 * jo[l]);
                 _mm_storeu_pd(at, _mm_sub_pd(_mm_loadu_pd(at), *e));
             }
         }
@@ -2392,18 +2424,44 @@ mod x86 {
         r2: __m256d,
     }
 
+    /// The arrays of a fluid view that the momentum terms read, each
+    /// from element `shift` on (a wrapped pointer where `shift` is
+    /// negative or past the end; only the elements the indices give are
+    /// read): indices relative to `shift` read them without subtracting
+    /// it lane by lane.
+    struct Arrays {
+        inv_rho: *const f64,
+        rho: *const f64,
+        p: *const f64,
+        v: *const f64,
+        m: *const f64,
+    }
+
+    impl Arrays {
+        /// `fl`'s arrays from element `shift` on.
+        fn of(fl: &FluidView<'_>, shift: isize) -> Self {
+            Arrays {
+                inv_rho: fl.inv_rho.as_ptr().wrapping_offset(shift),
+                rho: fl.rho.as_ptr().wrapping_offset(shift),
+                p: fl.p.as_ptr().wrapping_offset(shift),
+                v: (fl.v.as_ptr() as *const f64).wrapping_offset(2 * shift),
+                m: fl.m.as_ptr().wrapping_offset(shift),
+            }
+        }
+    }
+
     /// The momentum terms of 4 entries (`x86::momentum_terms` of the
     /// AVX-512 path, lane by lane): `m_j T_ij` with the lanes from `cnt`
     /// on cleared, and `T_ij`.
     ///
     /// # Safety
-    /// AVX2 and FMA; every `jl[l]` is below the lengths of the view's
-    /// arrays.
+    /// AVX2 and FMA; every `jl[l]` plus the arrays' shift is below the
+    /// lengths of the view's arrays (and not below 0).
     #[target_feature(enable = "avx2,fma")]
     #[inline]
     unsafe fn momentum_half<const INVISCID: bool>(
         k: &MomentumK,
-        fl: &FluidView<'_>,
+        fl: &Arrays,
         jl: &[usize; 4],
         cnt: usize,
         g: Geometry4,
@@ -2415,11 +2473,11 @@ mod x86 {
         // SAFETY: per the function's contract (v holds 2 f64 per index).
         let (inv_j, rhoj, pj, (vjx, vjy), mj) = unsafe {
             (
-                fetch4(fl.inv_rho.as_ptr(), jl),
-                fetch4(fl.rho.as_ptr(), jl),
-                fetch4(fl.p.as_ptr(), jl),
-                fetch4_xy(fl.v.as_ptr() as *const f64, jl),
-                fetch4(fl.m.as_ptr(), jl),
+                fetch4(fl.inv_rho, jl),
+                fetch4(fl.rho, jl),
+                fetch4(fl.p, jl),
+                fetch4_xy(fl.v, jl),
+                fetch4(fl.m, jl),
             )
         };
         let zero = _mm256_setzero_pd();
@@ -2484,6 +2542,7 @@ mod x86 {
         mut mirror: Option<Mirror<'_, Vec2>>,
     ) -> Vec2 {
         let k = MomentumK::new(c);
+        let arrays = Arrays::of(fl, 0);
         let zero = _mm256_setzero_pd();
         // lanes 0–3 and 4–7 of the x and y sums
         let mut acc = [[zero; 2]; 2];
@@ -2507,9 +2566,9 @@ mod x86 {
                         r2: load4(&nb.r2, k0),
                     };
                     let [sx, sy, tx, ty] = if k.inviscid {
-                        momentum_half::<true>(&k, fl, &jl, cnt, g)
+                        momentum_half::<true>(&k, &arrays, &jl, cnt, g)
                     } else {
-                        momentum_half::<false>(&k, fl, &jl, cnt, g)
+                        momentum_half::<false>(&k, &arrays, &jl, cnt, g)
                     };
                     acc[0] = _mm256_add_pd(acc[0], sx);
                     acc[1] = _mm256_add_pd(acc[1], sy);
@@ -2549,8 +2608,13 @@ mod x86 {
         out: &mut [Vec2],
         base: usize,
     ) -> usize {
-        let (blocks, quads, jbase) = (row.blocks, row.quads, row.base);
-        let xp = row.x.as_ptr() as *const f64;
+        let (blocks, quads, jbase) = (row.blocks, row.quads, row.base as usize);
+        // the arrays from the quads' base on, so that an offset indexes
+        // them as it is (below 2^30 elements: the shifts fit an isize)
+        let xq = (row.x.as_ptr() as *const f64).wrapping_add(2 * jbase);
+        let arrays = Arrays::of(fl, jbase as isize - fl.base as isize);
+        let oq =
+            (out.as_mut_ptr() as *mut f64).wrapping_offset(2 * (jbase as isize - base as isize));
         let zero = _mm256_setzero_pd();
         let (wc, inv_h) = (_mm256_set1_pd(wc), _mm256_set1_pd(inv_h));
         let (half, one) = (_mm256_set1_pd(0.5), _mm256_set1_pd(1.0));
@@ -2565,11 +2629,6 @@ mod x86 {
             let kk = MomentumK::new(&mi);
             let (xix, xiy) = (_mm256_set1_pd(xi.x), _mm256_set1_pd(xi.y));
             let m_i = _mm256_set1_pd(pi.mi);
-            let mut m = Mirror {
-                pi,
-                out: &mut *out,
-                base,
-            };
             // the quads a few particles ahead, from the second-level cache
             let ahead = (at + KEPT_PREFETCH_QUADS).min(quads.len());
             super::prefetch(&quads[ahead..(ahead + 2).min(quads.len())]);
@@ -2582,14 +2641,13 @@ mod x86 {
                     let acc = &mut acc[q % 2];
                     // every lane an index of the block (the padding lanes
                     // repeat one): no selection on the count
-                    let js = quad.j.map(|o| jbase + o as u32);
-                    let jg = js.map(|j| j as usize);
-                    let jl = jg.map(|j| j - fl.base);
+                    let jo = quad.j.map(|o| o as usize);
                     let cnt = (len - 4 * q).min(4);
                     // SAFETY: per the function's contract (x holds 2 f64
-                    // per index).
+                    // per index; every offset from the quads' base indexes
+                    // the shifted arrays).
                     unsafe {
-                        let (xjx, xjy) = fetch4_xy(xp, &jg);
+                        let (xjx, xjy) = fetch4_xy(xq, &jo);
                         // as the sift: x_i − x_j, then dx·dx + dy·dy (no FMA)
                         let dx = _mm256_sub_pd(xix, xjx);
                         let dy = _mm256_sub_pd(xiy, xjy);
@@ -2602,11 +2660,11 @@ mod x86 {
                         );
                         let fw = _mm256_mul_pd(wc, _mm256_mul_pd(_mm256_mul_pd(a, a), a));
                         let g = Geometry4 { fw, dx, dy, r2 };
-                        let [sx, sy, tx, ty] = momentum_half::<INVISCID>(&kk, fl, &jl, cnt, g);
+                        let [sx, sy, tx, ty] = momentum_half::<INVISCID>(&kk, &arrays, &jo, cnt, g);
                         acc[0] = _mm256_add_pd(acc[0], sx);
                         acc[1] = _mm256_add_pd(acc[1], sy);
                         let (ex, ey) = (_mm256_mul_pd(m_i, tx), _mm256_mul_pd(m_i, ty));
-                        mirror_sub_xy4(&mut m, &js, cnt, ex, ey);
+                        mirror_sub_xy4_at(oq, &jo, cnt, ex, ey);
                     }
                 }
                 let [[xl, yl], [xh, yh]] = acc;
@@ -2614,8 +2672,12 @@ mod x86 {
                 at += g;
                 k += 1;
             }
-            // SAFETY: per the function's contract.
-            unsafe { *out.get_unchecked_mut(i - base) += own };
+            // SAFETY: per the function's contract (through the mirror's
+            // pointer, not `out` again: i's entry at oq + 2·(i − jbase)).
+            unsafe {
+                let at = oq.wrapping_offset(2 * (i as isize - jbase as isize)) as *mut Vec2;
+                *at += own;
+            }
         }
         k
     }
