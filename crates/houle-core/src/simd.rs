@@ -2208,28 +2208,6 @@ mod x86 {
         unsafe { _mm256_loadu_pd(a.as_ptr().add(k0)) }
     }
 
-    /// `out[j − base] += e[l]` for `j = js[l]`, `l < cnt` (the mirror of
-    /// a continuity half).
-    ///
-    /// # Safety
-    /// AVX2; `cnt <= 4`, and every `js[l]`, `l < cnt`, lies in the
-    /// mirror's window (checked by `Mirror::check`).
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    unsafe fn mirror_add4(m: &mut Mirror<'_, Real>, js: &[u32; 4], cnt: usize, e: __m256d) {
-        let mut lanes = [0.0; 4];
-        let o = m.out.as_mut_ptr();
-        // SAFETY: lanes holds 4 f64; the updates per the function's
-        // contract.
-        unsafe {
-            _mm256_storeu_pd(lanes.as_mut_ptr(), e);
-            for (l, e) in lanes.iter().enumerate().take(cnt) {
-                let j = js[l] as usize - m.base;
-                *o.add(j) += e;
-            }
-        }
-    }
-
     /// `out[j − base] −= (ex[l], ey[l])` for `j = js[l]`, `l < cnt`, both
     /// components in one 2-lane operation (the mirror of a momentum half:
     /// the same subtractions as component by component).
@@ -2310,7 +2288,7 @@ mod x86 {
         nb: &NeighborList,
         fl: &FluidView<'_>,
         c: &ContinuityI,
-        mut mirror: Option<Mirror<'_, Real>>,
+        mirror: Option<Mirror<'_, Real>>,
     ) -> Real {
         use _mm256_add_pd as add;
         use _mm256_mul_pd as mul;
@@ -2324,8 +2302,20 @@ mod x86 {
             set(c.gh.y),
         );
         let delta2 = set(c.delta2);
-        let v = fl.v.as_ptr() as *const f64;
-        let grad = fl.grad_rho.as_ptr() as *const f64;
+        // the arrays shifted by the view's base, so that a neighbour's
+        // index reads them as it is (wrapped pointers: only the elements
+        // the indices give are read)
+        let sh = -(fl.base as isize);
+        let v = (fl.v.as_ptr() as *const f64).wrapping_offset(2 * sh);
+        let grad = (fl.grad_rho.as_ptr() as *const f64).wrapping_offset(2 * sh);
+        let rho = fl.rho.as_ptr().wrapping_offset(sh);
+        let m_j = fl.m.as_ptr().wrapping_offset(sh);
+        let inv_rho = fl.inv_rho.as_ptr().wrapping_offset(sh);
+        // the mirror's entries shifted likewise, and i's factors
+        let mirror = mirror.map(|m| {
+            let o = m.out.as_mut_ptr().wrapping_sub(m.base);
+            (o, set(m.pi.mi), set(m.pi.inv_i))
+        });
         let (mut lo, mut hi) = (_mm256_setzero_pd(), _mm256_setzero_pd());
         // the terms of entries k0..k0 + 4 added to `acc`
         macro_rules! half {
@@ -2333,17 +2323,25 @@ mod x86 {
                 let k0 = $k0;
                 // SAFETY: k0 < len <= LIST_CAP, so k0 + 4 <= LIST_CAP +
                 // LIST_PAD; the masked-in indices j − base are below the
-                // arrays' lengths (the caller's contract), and v and grad
-                // hold 2 f64 per index.
+                // arrays' lengths and j in the mirror's window (the
+                // caller's contract), so the arrays are not empty and the
+                // masked-out lanes read their element 0; v and grad hold
+                // 2 f64 per index.
                 unsafe {
-                    let (js, jl, cnt) = indices4(&nb.j, k0, nb.len, fl.base);
+                    // the lanes from cnt on read element 0 (fl.base, shifted)
+                    let cnt = (nb.len - k0).min(4);
+                    let js: [u32; 4] = nb.j[k0..k0 + 4].try_into().expect("4 entries");
+                    let mut jl = [fl.base; 4];
+                    for (l, o) in jl.iter_mut().enumerate() {
+                        if l < cnt {
+                            *o = js[l] as usize;
+                        }
+                    }
                     let (fw, dx, dy) = (load4(&nb.f, k0), load4(&nb.dx, k0), load4(&nb.dy, k0));
                     let (vjx, vjy) = fetch4_xy(v, &jl);
                     let vr = add(mul(sub(vix, vjx), dx), mul(sub(viy, vjy), dy));
-                    let mut rho_ij = sub(
-                        sub(rhoi, fetch4(fl.rho.as_ptr(), &jl)),
-                        add(mul(ghx, dx), mul(ghy, dy)),
-                    );
+                    let mut rho_ij =
+                        sub(sub(rhoi, fetch4(rho, &jl)), add(mul(ghx, dx), mul(ghy, dy)));
                     if RENORMALISED {
                         let (gjx, gjy) = fetch4_xy(grad, &jl);
                         let gx = add(set(c.grad_i.x), gjx);
@@ -2351,21 +2349,24 @@ mod x86 {
                         let gr = add(mul(gx, dx), mul(gy, dy));
                         rho_ij = sub(rho_ij, mul(set(0.5), gr));
                     }
-                    let mj = fetch4(fl.m.as_ptr(), &jl);
+                    let mj = fetch4(m_j, &jl);
                     let a = mul(fw, vr);
                     let b = mul(mul(delta2, rho_ij), fw);
-                    let inv_j = fetch4(fl.inv_rho.as_ptr(), &jl);
+                    let inv_j = fetch4(inv_rho, &jl);
                     let mut d = mul(mj, add(a, mul(b, inv_j)));
                     if cnt < 4 {
                         d = _mm256_and_pd(lane_mask4(cnt), d);
                     }
                     $acc = add($acc, d);
-                    if let Some(m) = &mut mirror {
+                    if let Some((o, mi, inv_i)) = mirror {
                         // m_i (A − B/ρ_i) in the vector lanes (the same
                         // operations as lane by lane), then added one lane
                         // at a time
-                        let (mi, inv_i) = (set(m.pi.mi), set(m.pi.inv_i));
-                        mirror_add4(m, &js, cnt, mul(mi, sub(a, mul(b, inv_i))));
+                        let mut lanes = [0.0; 4];
+                        _mm256_storeu_pd(lanes.as_mut_ptr(), mul(mi, sub(a, mul(b, inv_i))));
+                        for (l, e) in lanes.iter().enumerate().take(cnt) {
+                            *o.wrapping_add(js[l] as usize) += e;
+                        }
                     }
                 }
             }};
