@@ -460,6 +460,19 @@ fn continuity_sum(
     mirror: Option<Mirror<'_, Real>>,
 ) -> Real {
     let span = (fl.base != 0 || mirror.is_some()).then(|| span(nb));
+    continuity_sum_with(nb, fl, c, mirror, span)
+}
+
+/// [`continuity_sum`] with the block's [`span`] where one was taken (it
+/// must be where `fl.base != 0` or there is a mirror).
+#[inline(always)]
+fn continuity_sum_with(
+    nb: &NeighborList,
+    fl: &FluidView<'_>,
+    c: &ContinuityI,
+    mirror: Option<Mirror<'_, Real>>,
+    span: Option<(u32, u32)>,
+) -> Real {
     fl.check(nb, span, false, c.renormalised);
     let window = mirror.as_ref().map_or(0, |m| m.check(nb, span));
     #[cfg(target_arch = "x86_64")]
@@ -689,7 +702,7 @@ struct Mirror<'a, T> {
 /// The extreme indices of a block (`(u32::MAX, 0)` when empty), in a
 /// loop without branches.
 #[inline(always)]
-fn span(nb: &NeighborList) -> (u32, u32) {
+pub fn span(nb: &NeighborList) -> (u32, u32) {
     nb.js()
         .iter()
         .fold((u32::MAX, 0u32), |(lo, hi), &j| (lo.min(j), hi.max(j)))
@@ -1006,6 +1019,19 @@ pub fn continuity_pairs(
     base: usize,
 ) -> Real {
     continuity_sum(nb, fl, c, Some(Mirror { pi: *pi, out, base }))
+}
+
+/// [`continuity_pairs`] of a block whose [`span`] the caller took.
+#[inline(always)]
+pub fn continuity_pairs_span(
+    nb: &NeighborList,
+    fl: &FluidView<'_>,
+    c: &ContinuityI,
+    pi: &PairI,
+    out: &mut [Real],
+    (base, span): (usize, (u32, u32)),
+) -> Real {
+    continuity_sum_with(nb, fl, c, Some(Mirror { pi: *pi, out, base }), Some(span))
 }
 
 /// `out[l] = Σ_k (v_i − v_{j_k})·g_k` over the pairs of each particle `l`

@@ -43,9 +43,10 @@ impl RowLists {
         self.used = 0;
     }
 
-    /// Keep particle `i`'s block `nb` (its indices).
+    /// Keep particle `i`'s block `nb` (its indices; `(lo, hi)` its
+    /// [`simd::span`]).
     #[inline(always)]
-    pub(super) fn push(&mut self, i: usize, nb: &NeighborList) {
+    pub(super) fn push(&mut self, i: usize, nb: &NeighborList, (lo, hi): (u32, u32)) {
         let (n, at) = (nb.len, self.used);
         let g = n.div_ceil(4);
         if self.quads.len() < at + g {
@@ -60,23 +61,19 @@ impl RowLists {
         let ahead = (at + simd::KEPT_PREFETCH_QUADS).min(self.quads.len());
         let end = (ahead + 2).min(self.quads.len());
         simd::prefetch_write(&mut self.quads[ahead..end]);
-        // the offsets from the base, checked to fit on the block's entries
-        // (an offset past u16::MAX or below 0, wrapped, has a bit above
-        // the 16th); the lanes past the last entry are set below
+        // the offsets from the base, checked to fit by the block's span;
+        // the lanes past the last entry are set below
         let base = self.base as u32;
-        let mut high = 0;
+        assert!(
+            n == 0 || (lo >= base && hi - base <= u16::MAX as u32),
+            "a neighbour not within u16::MAX of {base}"
+        );
         for (k, dst) in self.quads[at..at + g].iter_mut().enumerate() {
             let e = 4 * k;
             for l in 0..4 {
-                let d = nb.j[e + l].wrapping_sub(base);
-                dst.j[l] = d as u16;
-                high |= if e + l < n { d } else { 0 };
+                dst.j[l] = nb.j[e + l].wrapping_sub(base) as u16;
             }
         }
-        assert!(
-            high <= u16::MAX as u32,
-            "a neighbour not within u16::MAX of {base}"
-        );
         if !n.is_multiple_of(4) {
             // the lanes past the last entry: one of the block's indices,
             // so that the row's indices can be checked whole
