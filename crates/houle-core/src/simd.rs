@@ -1008,7 +1008,9 @@ fn quads_span(quads: &[Quad]) -> (u32, u32) {
 /// pair once: with `A = f v_ij·x_ij` and `B = 2δhc0 ψ_ij f` (ψ_ij the
 /// corrected `ρ_i − ρ_j` of [`continuity_rate`], antisymmetric), returns
 /// the sum of `m_j (A + B/ρ_j)` and adds `m_i (A − B/ρ_i)` to
-/// `out[j − base]`. Panics as [`momentum_pairs`].
+/// `out[j − base]`. Panics as [`momentum_pairs`]. Returns the sum and
+/// the block's [`span`] (taken for the checks, and there for the
+/// caller's own).
 #[inline(always)]
 pub fn continuity_pairs(
     nb: &NeighborList,
@@ -1017,21 +1019,10 @@ pub fn continuity_pairs(
     pi: &PairI,
     out: &mut [Real],
     base: usize,
-) -> Real {
-    continuity_sum(nb, fl, c, Some(Mirror { pi: *pi, out, base }))
-}
-
-/// [`continuity_pairs`] of a block whose [`span`] the caller took.
-#[inline(always)]
-pub fn continuity_pairs_span(
-    nb: &NeighborList,
-    fl: &FluidView<'_>,
-    c: &ContinuityI,
-    pi: &PairI,
-    out: &mut [Real],
-    (base, span): (usize, (u32, u32)),
-) -> Real {
-    continuity_sum_with(nb, fl, c, Some(Mirror { pi: *pi, out, base }), Some(span))
+) -> (Real, (u32, u32)) {
+    let span = span(nb);
+    let mirror = Some(Mirror { pi: *pi, out, base });
+    (continuity_sum_with(nb, fl, c, mirror, Some(span)), span)
 }
 
 /// `out[l] = Σ_k (v_i − v_{j_k})·g_k` over the pairs of each particle `l`
@@ -2234,58 +2225,19 @@ mod x86 {
         unsafe { _mm256_loadu_pd(a.as_ptr().add(k0)) }
     }
 
-    /// `out[j − base] −= (ex[l], ey[l])` for `j = js[l]`, `l < cnt`, both
-    /// components in one 2-lane operation (the mirror of a momentum half:
-    /// the same subtractions as component by component).
-    ///
-    /// # Safety
-    /// AVX2; `cnt <= 4`, and every `js[l]`, `l < cnt`, lies in the
-    /// mirror's window (checked by `Mirror::check`).
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    unsafe fn mirror_sub_xy4(
-        m: &mut Mirror<'_, Vec2>,
-        js: &[u32; 4],
-        cnt: usize,
-        ex: __m256d,
-        ey: __m256d,
-    ) {
-        // (x, y) of lane l: unpacklo gives lanes 0 and 2, unpackhi lanes
-        // 1 and 3
-        let (lo, hi) = (_mm256_unpacklo_pd(ex, ey), _mm256_unpackhi_pd(ex, ey));
-        let all = [
-            _mm256_castpd256_pd128(lo),
-            _mm256_castpd256_pd128(hi),
-            _mm256_extractf128_pd::<1>(lo),
-            _mm256_extractf128_pd::<1>(hi),
-        ];
-        // `Vec2` (glam's DVec2) is two f64, x then y
-        let o = m.out.as_mut_ptr() as *mut f64;
-        for (l, e) in all.iter().enumerate().take(cnt) {
-            // SAFETY: per the function's contract.
-            unsafe {
-                let j = js[l] as usize - m.base;
-                let at = o.add(2 * j);
-                _mm_storeu_pd(at, _mm_sub_pd(_mm_loadu_pd(at), *e));
-            }
-        }
-    }
-
-    /// [`mirror_sub_xy4`] at `o`, a shifted base: `o[2·jo[l]..][..2] −=
-    /// (ex[l], ey[l])` for `l < cnt`.
+    /// The mirror of a momentum half: `o[2·jo[l]..][..2] −= (ex[l],
+    /// ey[l])` for `l < cnt`, both components in one 2-lane operation (the
+    /// same subtractions as component by component), `o` the mirror's
+    /// `Vec2` entries as f64 pairs shifted so that `jo[l]` indexes them.
     ///
     /// # Safety
     /// AVX2; `cnt <= 4`, and every `jo[l]`, `l < cnt`, plus the shift of
-    /// `o` lies in the mirror's window.
+    /// `o` lies in the mirror's window (checked by `Mirror::check`).
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn mirror_sub_xy4_at(
-        o: *mut f64,
-        jo: &[usize; 4],
-        cnt: usize,
-        ex: __m256d,
-        ey: __m256d,
-    ) {
+    unsafe fn mirror_sub_xy4(o: *mut f64, jo: &[usize; 4], cnt: usize, ex: __m256d, ey: __m256d) {
+        // (x, y) of lane l: unpacklo gives lanes 0 and 2, unpackhi lanes
+        // 1 and 3
         let (lo, hi) = (_mm256_unpacklo_pd(ex, ey), _mm256_unpackhi_pd(ex, ey));
         let all = [
             _mm256_castpd256_pd128(lo),
@@ -2329,14 +2281,16 @@ mod x86 {
         );
         let delta2 = set(c.delta2);
         // the arrays shifted by the view's base, so that a neighbour's
-        // index reads them as it is (wrapped pointers: only the elements
-        // the indices give are read)
+        // index reads them as it is ([`Arrays`])
         let sh = -(fl.base as isize);
-        let v = (fl.v.as_ptr() as *const f64).wrapping_offset(2 * sh);
+        let Arrays {
+            v,
+            rho,
+            m: m_j,
+            inv_rho,
+            ..
+        } = Arrays::of(fl, sh);
         let grad = (fl.grad_rho.as_ptr() as *const f64).wrapping_offset(2 * sh);
-        let rho = fl.rho.as_ptr().wrapping_offset(sh);
-        let m_j = fl.m.as_ptr().wrapping_offset(sh);
-        let inv_rho = fl.inv_rho.as_ptr().wrapping_offset(sh);
         // the mirror's entries shifted likewise, and i's factors
         let mirror = mirror.map(|m| {
             let o = m.out.as_mut_ptr().wrapping_sub(m.base);
@@ -2354,15 +2308,7 @@ mod x86 {
                 // masked-out lanes read their element 0; v and grad hold
                 // 2 f64 per index.
                 unsafe {
-                    // the lanes from cnt on read element 0 (fl.base, shifted)
-                    let cnt = (nb.len - k0).min(4);
-                    let js: [u32; 4] = nb.j[k0..k0 + 4].try_into().expect("4 entries");
-                    let mut jl = [fl.base; 4];
-                    for (l, o) in jl.iter_mut().enumerate() {
-                        if l < cnt {
-                            *o = js[l] as usize;
-                        }
-                    }
+                    let (js, jl, cnt) = indices4(&nb.j, k0, nb.len, fl.base);
                     let (fw, dx, dy) = (load4(&nb.f, k0), load4(&nb.dx, k0), load4(&nb.dy, k0));
                     let (vjx, vjy) = fetch4_xy(v, &jl);
                     let vr = add(mul(sub(vix, vjx), dx), mul(sub(viy, vjy), dy));
@@ -2539,19 +2485,18 @@ mod x86 {
     }
 
     /// The indices of entries `k0..k0 + cnt` (`cnt` = up to 4, from
-    /// `len`) of `j`: global, and local (`j − base`, 0 in the lanes from
-    /// `cnt` on).
+    /// `len`) of `j`, and the same as `usize` with `fill` in the lanes
+    /// from `cnt` on (for arrays shifted by a view's base: `fill` = the
+    /// base reads their element 0).
     #[inline(always)]
-    fn indices4(j: &[u32], k0: usize, len: usize, base: usize) -> ([u32; 4], [usize; 4], usize) {
+    fn indices4(j: &[u32], k0: usize, len: usize, fill: usize) -> ([u32; 4], [usize; 4], usize) {
         let cnt = (len - k0).min(4);
         let js: [u32; 4] = j[k0..k0 + 4].try_into().expect("4 entries");
-        let mut jl = [0; 4];
+        let mut jl = [fill; 4];
         for (l, o) in jl.iter_mut().enumerate() {
-            *o = if l < cnt {
-                (js[l] as usize).wrapping_sub(base)
-            } else {
-                0
-            };
+            if l < cnt {
+                *o = js[l] as usize;
+            }
         }
         (js, jl, cnt)
     }
@@ -2566,10 +2511,16 @@ mod x86 {
         nb: &NeighborList,
         fl: &FluidView<'_>,
         c: &MomentumI,
-        mut mirror: Option<Mirror<'_, Vec2>>,
+        mirror: Option<Mirror<'_, Vec2>>,
     ) -> Vec2 {
         let k = MomentumK::new(c);
-        let arrays = Arrays::of(fl, 0);
+        // the arrays and the mirror's entries shifted by their bases, so
+        // that a neighbour's index reads them as it is; m_i
+        let arrays = Arrays::of(fl, -(fl.base as isize));
+        let mirror = mirror.map(|m| {
+            let o = (m.out.as_mut_ptr() as *mut f64).wrapping_sub(2 * m.base);
+            (o, _mm256_set1_pd(m.pi.mi))
+        });
         let zero = _mm256_setzero_pd();
         // lanes 0–3 and 4–7 of the x and y sums
         let mut acc = [[zero; 2]; 2];
@@ -2582,9 +2533,10 @@ mod x86 {
                 }
                 let (js, jl, cnt) = indices4(&nb.j, k0, nb.len, fl.base);
                 // SAFETY: k0 < len <= LIST_CAP, so k0 + 4 <= LIST_CAP +
-                // LIST_PAD; the masked-in indices are below the arrays'
-                // lengths and in the mirror's window (the caller's
-                // contract).
+                // LIST_PAD; the masked-in indices less the view's base are
+                // below the arrays' lengths and in the mirror's window (the
+                // caller's contract), so the arrays are not empty and the
+                // masked-out lanes read their element 0.
                 unsafe {
                     let g = Geometry4 {
                         fw: load4(&nb.f, k0),
@@ -2599,10 +2551,9 @@ mod x86 {
                     };
                     acc[0] = _mm256_add_pd(acc[0], sx);
                     acc[1] = _mm256_add_pd(acc[1], sy);
-                    if let Some(m) = &mut mirror {
-                        let mi = _mm256_set1_pd(m.pi.mi);
+                    if let Some((o, mi)) = mirror {
                         let (ex, ey) = (_mm256_mul_pd(mi, tx), _mm256_mul_pd(mi, ty));
-                        mirror_sub_xy4(m, &js, cnt, ex, ey);
+                        mirror_sub_xy4(o, &js.map(|j| j as usize), cnt, ex, ey);
                     }
                 }
             }
@@ -2691,7 +2642,7 @@ mod x86 {
                         acc[0] = _mm256_add_pd(acc[0], sx);
                         acc[1] = _mm256_add_pd(acc[1], sy);
                         let (ex, ey) = (_mm256_mul_pd(m_i, tx), _mm256_mul_pd(m_i, ty));
-                        mirror_sub_xy4_at(oq, &jo, cnt, ex, ey);
+                        mirror_sub_xy4(oq, &jo, cnt, ex, ey);
                     }
                 }
                 let [[xl, yl], [xh, yh]] = acc;

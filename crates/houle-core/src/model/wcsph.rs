@@ -793,12 +793,13 @@ simd::multiversion! {
                 // whole vectors (the lists have room past the last entry)
                 let n8 = nb.len.div_ceil(8) * 8;
                 c.k.grad_factors_lanes(&nb.r2[..n8], &mut nb.f[..n8]);
-                // (the block's extreme indices, for the checks of both)
-                let span = simd::span(nb);
+                // (the block's extreme indices, taken by the pair call,
+                // check the kept offsets too)
+                let (rate, span) = simd::continuity_pairs(nb, &fl, &ci, &pi, out, base);
                 if let Some(k) = keep.as_deref_mut() {
                     k.push(i, nb, span);
                 }
-                d + simd::continuity_pairs_span(nb, &fl, &ci, &pi, out, (base, span))
+                d + rate
             });
             out[i - base] += own;
         }
