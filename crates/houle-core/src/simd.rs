@@ -2182,31 +2182,43 @@ mod x86 {
         _mm256_castsi256_pd(_mm256_cmpgt_epi64(left, _mm256_set_epi64x(3, 2, 1, 0)))
     }
 
-    /// `src[jl[l]]` in lane `l` of 4, by plain loads.
+    /// The byte offsets of 4 indices in an f64 array (`8·j`; twice that in
+    /// an array of f64 pairs): one shift a lane serves the fetches of both
+    /// kinds of array, where indices took one shift per kind (x86 scales an
+    /// address by 2 for free, not by 16).
+    #[inline(always)]
+    fn offsets4(j: [usize; 4]) -> [usize; 4] {
+        j.map(|j| j << 3)
+    }
+
+    /// `src[jb[l] / 8]` in lane `l` of 4 (`jb` from [`offsets4`]), by
+    /// plain loads.
     ///
     /// # Safety
-    /// AVX2; every index is below the length of `src`'s array.
+    /// AVX2; every offset is that of an element of `src`'s array.
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn fetch4(src: *const f64, jl: &[usize; 4]) -> __m256d {
+    unsafe fn fetch4(src: *const f64, jb: &[usize; 4]) -> __m256d {
         // SAFETY: per the function's contract.
         unsafe {
             // (wrapping: `src` may be a shifted base, see `Arrays`)
-            let at = |l: usize| *src.wrapping_add(jl[l]);
+            let at = |l: usize| *(src.cast::<u8>().wrapping_add(jb[l]) as *const f64);
             _mm256_set_pd(at(3), at(2), at(1), at(0))
         }
     }
 
-    /// The x and y components of `src[jl[l]]` in lane `l` of 4.
+    /// The x and y components of pair `jb[l] / 8` of `src` in lane `l` of
+    /// 4 (`jb` from [`offsets4`]).
     ///
     /// # Safety
-    /// AVX2; every index is below the length of `src`'s array of pairs.
+    /// AVX2; every offset is that of a pair of `src`'s array of pairs.
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn fetch4_xy(src: *const f64, jl: &[usize; 4]) -> (__m256d, __m256d) {
+    unsafe fn fetch4_xy(src: *const f64, jb: &[usize; 4]) -> (__m256d, __m256d) {
         // SAFETY: per the function's contract.
         unsafe {
-            let at = |l: usize| _mm_loadu_pd(src.wrapping_add(2 * jl[l]));
+            let at =
+                |l: usize| _mm_loadu_pd(src.cast::<u8>().wrapping_add(2 * jb[l]) as *const f64);
             // [x0, y0, x2, y2] and [x1, y1, x3, y3]
             let a = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(at(0)), at(2));
             let b = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(at(1)), at(3));
@@ -2225,17 +2237,19 @@ mod x86 {
         unsafe { _mm256_loadu_pd(a.as_ptr().add(k0)) }
     }
 
-    /// The mirror of a momentum half: `o[2·jo[l]..][..2] −= (ex[l],
-    /// ey[l])` for `l < cnt`, both components in one 2-lane operation (the
-    /// same subtractions as component by component), `o` the mirror's
-    /// `Vec2` entries as f64 pairs shifted so that `jo[l]` indexes them.
+    /// The mirror of a momentum half: pair `jb[l] / 8` of `o` `−= (ex[l],
+    /// ey[l])` for `l < cnt` (`jb` from [`offsets4`]), both components in
+    /// one 2-lane operation (the same subtractions as component by
+    /// component), `o` the mirror's `Vec2` entries as f64 pairs shifted so
+    /// that the offsets index them.
     ///
     /// # Safety
-    /// AVX2; `cnt <= 4`, and every `jo[l]`, `l < cnt`, plus the shift of
-    /// `o` lies in the mirror's window (checked by `Mirror::check`).
+    /// AVX2; `cnt <= 4`, and every pair `jb[l] / 8`, `l < cnt`, plus the
+    /// shift of `o` lies in the mirror's window (checked by
+    /// `Mirror::check`).
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn mirror_sub_xy4(o: *mut f64, jo: &[usize; 4], cnt: usize, ex: __m256d, ey: __m256d) {
+    unsafe fn mirror_sub_xy4(o: *mut f64, jb: &[usize; 4], cnt: usize, ex: __m256d, ey: __m256d) {
         // (x, y) of lane l: unpacklo gives lanes 0 and 2, unpackhi lanes
         // 1 and 3
         let (lo, hi) = (_mm256_unpacklo_pd(ex, ey), _mm256_unpackhi_pd(ex, ey));
@@ -2248,7 +2262,7 @@ mod x86 {
         for (l, e) in all.iter().enumerate().take(cnt) {
             // SAFETY: per the function's contract.
             unsafe {
-                let at = o.wrapping_add(2 * jo[l]);
+                let at = o.cast::<u8>().wrapping_add(2 * jb[l]) as *mut f64;
                 _mm_storeu_pd(at, _mm_sub_pd(_mm_loadu_pd(at), *e));
             }
         }
@@ -2308,23 +2322,23 @@ mod x86 {
                 // masked-out lanes read their element 0; v and grad hold
                 // 2 f64 per index.
                 unsafe {
-                    let (js, jl, cnt) = indices4(&nb.j, k0, nb.len, fl.base);
+                    let (jb, cnt) = indices4(&nb.j, k0, nb.len, fl.base);
                     let (fw, dx, dy) = (load4(&nb.f, k0), load4(&nb.dx, k0), load4(&nb.dy, k0));
-                    let (vjx, vjy) = fetch4_xy(v, &jl);
+                    let (vjx, vjy) = fetch4_xy(v, &jb);
                     let vr = add(mul(sub(vix, vjx), dx), mul(sub(viy, vjy), dy));
                     let mut rho_ij =
-                        sub(sub(rhoi, fetch4(rho, &jl)), add(mul(ghx, dx), mul(ghy, dy)));
+                        sub(sub(rhoi, fetch4(rho, &jb)), add(mul(ghx, dx), mul(ghy, dy)));
                     if RENORMALISED {
-                        let (gjx, gjy) = fetch4_xy(grad, &jl);
+                        let (gjx, gjy) = fetch4_xy(grad, &jb);
                         let gx = add(set(c.grad_i.x), gjx);
                         let gy = add(set(c.grad_i.y), gjy);
                         let gr = add(mul(gx, dx), mul(gy, dy));
                         rho_ij = sub(rho_ij, mul(set(0.5), gr));
                     }
-                    let mj = fetch4(m_j, &jl);
+                    let mj = fetch4(m_j, &jb);
                     let a = mul(fw, vr);
                     let b = mul(mul(delta2, rho_ij), fw);
-                    let inv_j = fetch4(inv_rho, &jl);
+                    let inv_j = fetch4(inv_rho, &jb);
                     let mut d = mul(mj, add(a, mul(b, inv_j)));
                     if cnt < 4 {
                         d = _mm256_and_pd(lane_mask4(cnt), d);
@@ -2337,7 +2351,7 @@ mod x86 {
                         let mut lanes = [0.0; 4];
                         _mm256_storeu_pd(lanes.as_mut_ptr(), mul(mi, sub(a, mul(b, inv_i))));
                         for (l, e) in lanes.iter().enumerate().take(cnt) {
-                            *o.wrapping_add(js[l] as usize) += e;
+                            *(o.cast::<u8>().wrapping_add(jb[l]) as *mut f64) += e;
                         }
                     }
                 }
@@ -2425,17 +2439,18 @@ mod x86 {
 
     /// The momentum terms of 4 entries (`x86::momentum_terms` of the
     /// AVX-512 path, lane by lane): `m_j T_ij` with the lanes from `cnt`
-    /// on cleared, and `T_ij`.
+    /// on cleared, and `T_ij`; `jb` the entries' byte offsets
+    /// ([`offsets4`]) in the shifted arrays.
     ///
     /// # Safety
-    /// AVX2 and FMA; every `jl[l]` plus the arrays' shift is below the
+    /// AVX2 and FMA; every `jb[l] / 8` plus the arrays' shift is below the
     /// lengths of the view's arrays (and not below 0).
     #[target_feature(enable = "avx2,fma")]
     #[inline]
     unsafe fn momentum_half<const INVISCID: bool>(
         k: &MomentumK,
         fl: &Arrays,
-        jl: &[usize; 4],
+        jb: &[usize; 4],
         cnt: usize,
         g: Geometry4,
     ) -> [__m256d; 4] {
@@ -2446,11 +2461,11 @@ mod x86 {
         // SAFETY: per the function's contract (v holds 2 f64 per index).
         let (inv_j, rhoj, pj, (vjx, vjy), mj) = unsafe {
             (
-                fetch4(fl.inv_rho, jl),
-                fetch4(fl.rho, jl),
-                fetch4(fl.p, jl),
-                fetch4_xy(fl.v, jl),
-                fetch4(fl.m, jl),
+                fetch4(fl.inv_rho, jb),
+                fetch4(fl.rho, jb),
+                fetch4(fl.p, jb),
+                fetch4_xy(fl.v, jb),
+                fetch4(fl.m, jb),
             )
         };
         let zero = _mm256_setzero_pd();
@@ -2463,18 +2478,25 @@ mod x86 {
             mul(add(r2, k.eta2), add(k.rhoi, rhoj)),
         );
         let sc = mul(sub(mul(add(k.p_i, pj), mul(k.inv_i, inv_j)), pi_ij), fw);
-        let lam = mul(mul(k.nu, add(k.inv_i, inv_j)), mul(r2, fw));
-        // without viscosity the numerator is ±0 (or NaN), and dividing it
-        // by r² + η² (positive: r² > 0 in a used lane) returns it
-        // unchanged: the division is skipped, the result the same bit for
-        // bit
-        let lam = if INVISCID {
-            lam
+        let (tx, ty) = if INVISCID {
+            // without viscosity the laminar term λ = ν(…) is ±0 (finite
+            // operands), and ±0 − s·x_ij is −(s·x_ij) but where s·x_ij is
+            // itself a zero: then only the sign of a zero term may differ,
+            // which no sum below sees (they start at +0, and a sum that
+            // is not −0 is unchanged by adding a zero of either sign)
+            let neg = _mm256_set1_pd(-0.0);
+            (
+                _mm256_xor_pd(mul(sc, dx), neg),
+                _mm256_xor_pd(mul(sc, dy), neg),
+            )
         } else {
-            _mm256_div_pd(lam, add(r2, k.eta2_nu))
+            let lam = mul(mul(k.nu, add(k.inv_i, inv_j)), mul(r2, fw));
+            let lam = _mm256_div_pd(lam, add(r2, k.eta2_nu));
+            (
+                sub(mul(lam, vx), mul(sc, dx)),
+                sub(mul(lam, vy), mul(sc, dy)),
+            )
         };
-        let tx = sub(mul(lam, vx), mul(sc, dx));
-        let ty = sub(mul(lam, vy), mul(sc, dy));
         let (mut sx, mut sy) = (mul(mj, tx), mul(mj, ty));
         if cnt < 4 {
             let mask = lane_mask4(cnt);
@@ -2484,12 +2506,12 @@ mod x86 {
         [sx, sy, tx, ty]
     }
 
-    /// The indices of entries `k0..k0 + cnt` (`cnt` = up to 4, from
-    /// `len`) of `j`, and the same as `usize` with `fill` in the lanes
-    /// from `cnt` on (for arrays shifted by a view's base: `fill` = the
-    /// base reads their element 0).
+    /// The byte offsets ([`offsets4`]) of the indices of entries `k0..k0 +
+    /// cnt` of `j` (`cnt` = up to 4, from `len`), with `fill`'s in the
+    /// lanes from `cnt` on (for arrays shifted by a view's base: `fill` =
+    /// the base reads their element 0), and `cnt`.
     #[inline(always)]
-    fn indices4(j: &[u32], k0: usize, len: usize, fill: usize) -> ([u32; 4], [usize; 4], usize) {
+    fn indices4(j: &[u32], k0: usize, len: usize, fill: usize) -> ([usize; 4], usize) {
         let cnt = (len - k0).min(4);
         let js: [u32; 4] = j[k0..k0 + 4].try_into().expect("4 entries");
         let mut jl = [fill; 4];
@@ -2498,7 +2520,7 @@ mod x86 {
                 *o = js[l] as usize;
             }
         }
-        (js, jl, cnt)
+        (offsets4(jl), cnt)
     }
 
     /// [`momentum_sum`](super::momentum_sum) with AVX2, 4 entries per
@@ -2531,7 +2553,7 @@ mod x86 {
                 if k0 >= nb.len {
                     break;
                 }
-                let (js, jl, cnt) = indices4(&nb.j, k0, nb.len, fl.base);
+                let (jb, cnt) = indices4(&nb.j, k0, nb.len, fl.base);
                 // SAFETY: k0 < len <= LIST_CAP, so k0 + 4 <= LIST_CAP +
                 // LIST_PAD; the masked-in indices less the view's base are
                 // below the arrays' lengths and in the mirror's window (the
@@ -2545,15 +2567,15 @@ mod x86 {
                         r2: load4(&nb.r2, k0),
                     };
                     let [sx, sy, tx, ty] = if k.inviscid {
-                        momentum_half::<true>(&k, &arrays, &jl, cnt, g)
+                        momentum_half::<true>(&k, &arrays, &jb, cnt, g)
                     } else {
-                        momentum_half::<false>(&k, &arrays, &jl, cnt, g)
+                        momentum_half::<false>(&k, &arrays, &jb, cnt, g)
                     };
                     acc[0] = _mm256_add_pd(acc[0], sx);
                     acc[1] = _mm256_add_pd(acc[1], sy);
                     if let Some((o, mi)) = mirror {
                         let (ex, ey) = (_mm256_mul_pd(mi, tx), _mm256_mul_pd(mi, ty));
-                        mirror_sub_xy4(o, &js.map(|j| j as usize), cnt, ex, ey);
+                        mirror_sub_xy4(o, &jb, cnt, ex, ey);
                     }
                 }
             }
@@ -2619,7 +2641,7 @@ mod x86 {
                     let acc = &mut acc[q % 2];
                     // every lane an index of the block (the padding lanes
                     // repeat one): no selection on the count
-                    let jo = quad.j.map(|o| o as usize);
+                    let jo = offsets4(quad.j.map(|o| o as usize));
                     let cnt = (len - 4 * q).min(4);
                     // SAFETY: per the function's contract (x holds 2 f64
                     // per index; every offset from the quads' base indexes
