@@ -2188,7 +2188,16 @@ mod x86 {
     /// address by 2 for free, not by 16).
     #[inline(always)]
     fn offsets4(j: [usize; 4]) -> [usize; 4] {
-        j.map(|j| j << 3)
+        j.map(|j| {
+            let mut b = j << 3;
+            // SAFETY: an empty instruction: the offset stays as it is, but
+            // the compiler no longer sees it as a shifted index (which it
+            // would shift again for each kind of array)
+            unsafe {
+                std::arch::asm!("/* {0} */", inout(reg) b, options(pure, nomem, nostack, preserves_flags));
+            }
+            b
+        })
     }
 
     /// `src[jb[l] / 8]` in lane `l` of 4 (`jb` from [`offsets4`]), by
