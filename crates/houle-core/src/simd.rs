@@ -2268,12 +2268,18 @@ mod x86 {
             _mm256_extractf128_pd::<1>(lo),
             _mm256_extractf128_pd::<1>(hi),
         ];
-        for (l, e) in all.iter().enumerate().take(cnt) {
+        let sub_lane = |l: usize| {
             // SAFETY: per the function's contract.
             unsafe {
                 let at = o.cast::<u8>().wrapping_add(2 * jb[l]) as *mut f64;
-                _mm_storeu_pd(at, _mm_sub_pd(_mm_loadu_pd(at), *e));
+                _mm_storeu_pd(at, _mm_sub_pd(_mm_loadu_pd(at), all[l]));
             }
+        };
+        // (a whole quad without a test a lane)
+        if cnt == 4 {
+            (0..4).for_each(sub_lane);
+        } else {
+            (0..cnt).for_each(sub_lane);
         }
     }
 
@@ -2359,8 +2365,14 @@ mod x86 {
                         // at a time
                         let mut lanes = [0.0; 4];
                         _mm256_storeu_pd(lanes.as_mut_ptr(), mul(mi, sub(a, mul(b, inv_i))));
-                        for (l, e) in lanes.iter().enumerate().take(cnt) {
-                            *(o.cast::<u8>().wrapping_add(jb[l]) as *mut f64) += e;
+                        let add_lane = |l: usize| {
+                            *(o.cast::<u8>().wrapping_add(jb[l]) as *mut f64) += lanes[l];
+                        };
+                        // (a whole quad without a test a lane)
+                        if cnt == 4 {
+                            (0..4).for_each(add_lane);
+                        } else {
+                            (0..cnt).for_each(add_lane);
                         }
                     }
                 }
