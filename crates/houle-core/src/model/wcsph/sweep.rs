@@ -76,10 +76,11 @@ impl RowLists {
         }
         if !n.is_multiple_of(4) {
             // the lanes past the last entry: one of the block's indices,
-            // so that the row's indices can be checked whole
-            let last = &mut self.quads[at + g - 1].j;
-            let j = last[0];
-            last[n % 4..].fill(j);
+            // so that the row's indices can be checked whole (a select a
+            // lane: a fill of 1 to 3 lanes compiles to a loop)
+            let (last, rem) = (&mut self.quads[at + g - 1].j, n % 4);
+            let (lanes, j) = (*last, last[0]);
+            *last = std::array::from_fn(|l| if l < rem { lanes[l] } else { j });
         }
         self.used = at + g;
     }
