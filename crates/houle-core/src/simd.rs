@@ -656,8 +656,10 @@ fn momentum_portable(
 /// The momentum terms of block entry `k` (the portable form of
 /// `x86::momentum_terms`): `(j, m_j, T_ij)` with `T_ij = L v_ij − S x_ij`,
 /// `S = ((p_i + p_j)/(ρ_i ρ_j) − Π_ij) f` and
-/// `L = ν (1/ρ_i + 1/ρ_j) r² f/(r² + η²)`. Particle `i` gets `m_j T_ij`;
-/// `j` gets `−m_i T_ij` (T antisymmetric in the pair).
+/// `L = ν (1/ρ_i + 1/ρ_j) r² f/(r² + η²)`; without viscosity (ν = 0),
+/// `T_ij = −S x_ij` (on every path: L·v_ij would be ±0, and a term differs
+/// from `±0 − S x_ij` only by the sign of a zero). Particle `i` gets
+/// `m_j T_ij`; `j` gets `−m_i T_ij` (T antisymmetric in the pair).
 #[inline(always)]
 fn momentum_term(
     nb: &NeighborList,
@@ -675,6 +677,9 @@ fn momentum_term(
     // approaching pairs only (min(vr, 0): no branch)
     let pi_ij = c.alpha_c0_h * vr.min(0.0) * 2.0 / ((r2 + c.eta2) * (c.rhoi + rhoj));
     let sc = ((c.pi + fl.p[jl]) * (c.inv_i * inv_j) - pi_ij) * fw;
+    if c.nu == 0.0 {
+        return (j, fl.m[jl], -(sc * dx), -(sc * dy));
+    }
     // laminar: (ρ_i + ρ_j)/(ρ_i ρ_j) = 1/ρ_i + 1/ρ_j, x_ij·∇W_ij = r² f
     let lam = c.nu * (c.inv_i + inv_j) * (r2 * fw) / (r2 + c.eta2_nu);
     (j, fl.m[jl], lam * vx - sc * dx, lam * vy - sc * dy)
@@ -1461,6 +1466,8 @@ mod x86 {
         eta2: __m512d,
         nu: __m512d,
         eta2_nu: __m512d,
+        /// ν = 0: the terms without the laminar part (`momentum_term`).
+        inviscid: bool,
     }
 
     #[target_feature(enable = "avx512f")]
@@ -1478,6 +1485,7 @@ mod x86 {
             eta2: set(c.eta2),
             nu: set(c.nu),
             eta2_nu: set(c.eta2_nu),
+            inviscid: c.nu == 0.0,
         }
     }
 
@@ -1529,15 +1537,26 @@ mod x86 {
                 ),
                 fw,
             );
-            let lam = _mm512_div_pd(
-                _mm512_mul_pd(
-                    _mm512_mul_pd(cv.nu, _mm512_add_pd(cv.inv_i, inv_j)),
-                    _mm512_mul_pd(r2, fw),
-                ),
-                _mm512_add_pd(r2, cv.eta2_nu),
-            );
-            let tx = _mm512_sub_pd(_mm512_mul_pd(lam, vx), _mm512_mul_pd(sc, dx));
-            let ty = _mm512_sub_pd(_mm512_mul_pd(lam, vy), _mm512_mul_pd(sc, dy));
+            let (tx, ty) = if cv.inviscid {
+                // −S x_ij (`momentum_term`): the sign bit flipped, as `-x`
+                let sign = _mm512_set1_epi64(i64::MIN);
+                let neg = |x: __m512d| {
+                    _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(x), sign))
+                };
+                (neg(_mm512_mul_pd(sc, dx)), neg(_mm512_mul_pd(sc, dy)))
+            } else {
+                let lam = _mm512_div_pd(
+                    _mm512_mul_pd(
+                        _mm512_mul_pd(cv.nu, _mm512_add_pd(cv.inv_i, inv_j)),
+                        _mm512_mul_pd(r2, fw),
+                    ),
+                    _mm512_add_pd(r2, cv.eta2_nu),
+                );
+                (
+                    _mm512_sub_pd(_mm512_mul_pd(lam, vx), _mm512_mul_pd(sc, dx)),
+                    _mm512_sub_pd(_mm512_mul_pd(lam, vy), _mm512_mul_pd(sc, dy)),
+                )
+            };
             (idx, mask, [gather(fl.m.as_ptr(), jl, mask), tx, ty])
         }
     }
@@ -2217,10 +2236,11 @@ mod x86 {
     }
 
     /// The x and y components of pair `jb[l] / 8` of `src` in lane `l` of
-    /// 4 (`jb` from [`offsets4`]).
+    /// 4 (`jb` from [`offsets4`]: the pair at byte `2·jb[l]`).
     ///
     /// # Safety
-    /// AVX2; every offset is that of a pair of `src`'s array of pairs.
+    /// AVX2; every `jb[l] / 8` is the index of a pair of `src`'s array of
+    /// pairs.
     #[target_feature(enable = "avx2")]
     #[inline]
     unsafe fn fetch4_xy(src: *const f64, jb: &[usize; 4]) -> (__m256d, __m256d) {
@@ -2250,7 +2270,7 @@ mod x86 {
     /// ey[l])` for `l < cnt` (`jb` from [`offsets4`]), both components in
     /// one 2-lane operation (the same subtractions as component by
     /// component), `o` the mirror's `Vec2` entries as f64 pairs shifted so
-    /// that the offsets index them.
+    /// that pair `jb[l] / 8` lies at byte `2·jb[l]`.
     ///
     /// # Safety
     /// AVX2; `cnt <= 4`, and every pair `jb[l] / 8`, `l < cnt`, plus the
@@ -2310,7 +2330,7 @@ mod x86 {
         );
         let delta2 = set(c.delta2);
         // the arrays shifted by the view's base, so that a neighbour's
-        // index reads them as it is ([`Arrays`])
+        // byte offset reads them as it is ([`Arrays`])
         let sh = -(fl.base as isize);
         let Arrays {
             v,
@@ -2434,9 +2454,9 @@ mod x86 {
 
     /// The arrays of a fluid view that the momentum terms read, each
     /// from element `shift` on (a wrapped pointer where `shift` is
-    /// negative or past the end; only the elements the indices give are
-    /// read): indices relative to `shift` read them without subtracting
-    /// it lane by lane.
+    /// negative or past the end; only the elements the offsets give are
+    /// read): byte offsets ([`offsets4`]) of indices relative to `shift`
+    /// read them without subtracting it lane by lane.
     struct Arrays {
         inv_rho: *const f64,
         rho: *const f64,
@@ -2500,11 +2520,8 @@ mod x86 {
         );
         let sc = mul(sub(mul(add(k.p_i, pj), mul(k.inv_i, inv_j)), pi_ij), fw);
         let (tx, ty) = if INVISCID {
-            // without viscosity the laminar term λ = ν(…) is ±0 (finite
-            // operands), and ±0 − s·x_ij is −(s·x_ij) but where s·x_ij is
-            // itself a zero: then only the sign of a zero term may differ,
-            // which no sum below sees (they start at +0, and a sum that
-            // is not −0 is unchanged by adding a zero of either sign)
+            // without viscosity, −S x_ij as on every path
+            // (`momentum_term`): the sign bit flipped, as `-x`
             let neg = _mm256_set1_pd(-0.0);
             (
                 _mm256_xor_pd(mul(sc, dx), neg),
@@ -2558,7 +2575,7 @@ mod x86 {
     ) -> Vec2 {
         let k = MomentumK::new(c);
         // the arrays and the mirror's entries shifted by their bases, so
-        // that a neighbour's index reads them as it is; m_i
+        // that a neighbour's byte offset reads them as it is; m_i
         let arrays = Arrays::of(fl, -(fl.base as isize));
         let mirror = mirror.map(|m| {
             let o = (m.out.as_mut_ptr() as *mut f64).wrapping_sub(2 * m.base);
@@ -2662,13 +2679,14 @@ mod x86 {
                     let acc = &mut acc[q % 2];
                     // every lane an index of the block (the padding lanes
                     // repeat one): no selection on the count
-                    let jo = offsets4(quad.j.map(|o| o as usize));
+                    let jb = offsets4(quad.j.map(|o| o as usize));
                     let cnt = (len - 4 * q).min(4);
                     // SAFETY: per the function's contract (x holds 2 f64
-                    // per index; every offset from the quads' base indexes
-                    // the shifted arrays).
+                    // per index; every quad offset, an index from the
+                    // quads' base, indexes the shifted arrays, and `jb`
+                    // holds its byte offsets).
                     unsafe {
-                        let (xjx, xjy) = fetch4_xy(xq, &jo);
+                        let (xjx, xjy) = fetch4_xy(xq, &jb);
                         // as the sift: x_i − x_j, then dx·dx + dy·dy (no FMA)
                         let dx = _mm256_sub_pd(xix, xjx);
                         let dy = _mm256_sub_pd(xiy, xjy);
@@ -2681,11 +2699,11 @@ mod x86 {
                         );
                         let fw = _mm256_mul_pd(wc, _mm256_mul_pd(_mm256_mul_pd(a, a), a));
                         let g = Geometry4 { fw, dx, dy, r2 };
-                        let [sx, sy, tx, ty] = momentum_half::<INVISCID>(&kk, &arrays, &jo, cnt, g);
+                        let [sx, sy, tx, ty] = momentum_half::<INVISCID>(&kk, &arrays, &jb, cnt, g);
                         acc[0] = _mm256_add_pd(acc[0], sx);
                         acc[1] = _mm256_add_pd(acc[1], sy);
                         let (ex, ey) = (_mm256_mul_pd(m_i, tx), _mm256_mul_pd(m_i, ty));
-                        mirror_sub_xy4(oq, &jo, cnt, ex, ey);
+                        mirror_sub_xy4(oq, &jb, cnt, ex, ey);
                     }
                 }
                 let [[xl, yl], [xh, yh]] = acc;
@@ -3368,6 +3386,76 @@ mod tests {
                 prop_assert_eq!(x.to_bits(), y.to_bits(), "{:?}", isa);
                 prop_assert_eq!((a.x.to_bits(), a.y.to_bits()), (b.x.to_bits(), b.y.to_bits()), "{:?}", isa);
             }
+        }
+    }
+
+    /// Without viscosity every path takes the momentum term as `−S x_ij`
+    /// (`momentum_term`), so they agree bit for bit where zeros and
+    /// non-finite values could tell `±0 − S x_ij` from it: pairs with
+    /// x_ij = ±0 componentwise, mirrored entries holding −0, and a
+    /// neighbour with a NaN velocity (whose NaN `L v_ij` would have
+    /// carried).
+    #[test]
+    fn inviscid_pairs_match_portable_on_zeros_and_nan() {
+        let (mut nb, a, mut v) = block(13, 40, 7);
+        for k in 0..nb.len {
+            nb.j[k] = 2 + k as u32;
+            // x_ij = (±0, dy) and (dx, ±0) in turn
+            match k % 4 {
+                0 => nb.dx[k] = 0.0,
+                1 => nb.dx[k] = -0.0,
+                2 => nb.dy[k] = 0.0,
+                _ => nb.dy[k] = -0.0,
+            }
+            nb.r2[k] = nb.dx[k] * nb.dx[k] + nb.dy[k] * nb.dy[k];
+        }
+        v[5] = Vec2::new(Real::NAN, 0.1);
+        // pressures of either sign, so that S takes both signs
+        let p: Vec<Real> = a[1]
+            .iter()
+            .enumerate()
+            .map(|(k, &p)| if k % 3 == 0 { -p } else { p })
+            .collect();
+        let fl = FluidView {
+            base: 0,
+            v: &v,
+            rho: &a[0],
+            p: &p,
+            m: &a[2],
+            inv_rho: &a[3],
+            grad_rho: &[],
+        };
+        let mut mi = momentum_i(0.0);
+        mi.pi = -3.0e3;
+        let pi = PairI {
+            mi: 1.0,
+            inv_i: mi.inv_i,
+        };
+        let run = |isa: Isa| {
+            set_widest(isa);
+            // mirrored entries of ±0 (the sums' own start is +0)
+            let mut out: Vec<Vec2> = (0..40)
+                .map(|k| {
+                    if k % 2 == 0 {
+                        Vec2::new(-0.0, -0.0)
+                    } else {
+                        Vec2::ZERO
+                    }
+                })
+                .collect();
+            let own = momentum_pairs(&nb, &fl, &mi, &pi, &mut out, 0);
+            let alone = momentum_accel(&nb, &fl, &mi);
+            set_enabled(true);
+            let bits = |w: Vec2| (w.x.to_bits(), w.y.to_bits());
+            (
+                bits(own),
+                bits(alone),
+                out.into_iter().map(bits).collect::<Vec<_>>(),
+            )
+        };
+        let want = run(Isa::Portable);
+        for isa in paths() {
+            assert_eq!(run(isa), want, "{isa:?}");
         }
     }
 
