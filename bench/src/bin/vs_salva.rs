@@ -25,6 +25,7 @@
 //! dx/2 (houle's `Front` probe), for both codes.
 
 use clap::Parser;
+use houle_bench::{parse_count, spacing_for};
 use houle_core::probes::{Probe, ProbeKind};
 use houle_core::{ModelKind, World};
 use houle_validate::cases::{best_delay, mean_abs_dz};
@@ -93,28 +94,6 @@ struct Args {
     /// Print JSON instead of the table.
     #[arg(long)]
     json: bool,
-}
-
-fn parse_count(s: &str) -> Result<usize, String> {
-    let t = s.trim();
-    let (num, mul) = match t.char_indices().last() {
-        Some((k, 'k' | 'K')) => (&t[..k], 1e3),
-        Some((k, 'M' | 'm')) => (&t[..k], 1e6),
-        _ => (t, 1.0),
-    };
-    let v: f64 = num
-        .parse()
-        .map_err(|_| format!("`{s}` is not a particle count such as 10000 or 10k"))?;
-    let n = (v * mul).round();
-    if !(100.0..=1e7).contains(&n) {
-        return Err(format!("`{s}`: expected a particle count in [100, 10M]"));
-    }
-    Ok(n as usize)
-}
-
-/// Spacing for about `n` particles in the 1 × 2 m column (as `houle bench`).
-fn spacing_for(n: usize) -> f64 {
-    1.0 / (n as f64 / 2.0).sqrt().round().max(1.0)
 }
 
 /// The dam-break scene of `model` (tuned parameters): the `dam-break`
