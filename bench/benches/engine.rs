@@ -29,7 +29,7 @@ const SIZES: [usize; 2] = [10_000, 100_000];
 
 /// The dam-break world at about `n` fluid particles, a few steps in.
 fn world(n: usize) -> World {
-    let dx = houle_bench::spacing_for(n);
+    let dx = houle_scene::standard::spacing_for(n);
     let mut w = houle_scene::load("dam-break", &[format!("domain.dx={dx}")])
         .expect("the dam-break preset builds")
         .world;

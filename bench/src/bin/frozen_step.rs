@@ -13,7 +13,7 @@
 //! replaced) measure what a part of a loop costs (docs/performance.md).
 
 use clap::Parser;
-use houle_bench::{parse_count, spacing_for};
+use houle_scene::standard::spacing_for;
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -22,7 +22,7 @@ use std::time::Instant;
 #[command(name = "frozen-step", about)]
 struct Args {
     /// Fluid particle count (about; `k` and `M` suffixes allowed).
-    #[arg(long, default_value = "100k", value_parser = parse_count)]
+    #[arg(long, default_value = "100k", value_parser = count)]
     n: usize,
     /// Timed rounds (the fastest is printed).
     #[arg(long, default_value_t = 40, value_parser = clap::value_parser!(u32).range(1..=100_000))]
@@ -33,6 +33,11 @@ struct Args {
     /// Threads of the pool.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1024))]
     threads: u32,
+}
+
+/// A particle count in [100, 10M] (`10k`, `1M` allowed).
+fn count(s: &str) -> Result<usize, String> {
+    houle_scene::standard::parse_count(s, 100, 10_000_000)
 }
 
 fn main() -> ExitCode {

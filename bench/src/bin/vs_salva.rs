@@ -25,9 +25,9 @@
 //! dx/2 (houle's `Front` probe), for both codes.
 
 use clap::Parser;
-use houle_bench::{parse_count, spacing_for};
 use houle_core::probes::{Probe, ProbeKind};
 use houle_core::{ModelKind, World};
+use houle_scene::standard::spacing_for;
 use houle_validate::cases::{best_delay, mean_abs_dz};
 use houle_validate::refdata::{self, interpolate, points};
 use salva2d::LiquidWorld;
@@ -50,7 +50,7 @@ const G: f64 = 9.81;
 #[command(name = "vs-salva", about)]
 struct Args {
     /// Fluid particle count (about; `k` and `M` suffixes allowed).
-    #[arg(long, default_value = "10k", value_parser = parse_count)]
+    #[arg(long, default_value = "10k", value_parser = count)]
     n: usize,
     /// Simulated time (s).
     #[arg(long, default_value_t = 1.0)]
@@ -365,6 +365,11 @@ fn load_average() -> Option<f64> {
         .next()?
         .parse()
         .ok()
+}
+
+/// A particle count in [100, 10M] (`10k`, `1M` allowed).
+fn count(s: &str) -> Result<usize, String> {
+    houle_scene::standard::parse_count(s, 100, 10_000_000)
 }
 
 fn main() -> ExitCode {

@@ -15,6 +15,7 @@ pub mod checks;
 pub mod error;
 pub mod geometry;
 pub mod scenario;
+pub mod standard;
 
 pub use build::Built;
 pub use checks::check_schedule;

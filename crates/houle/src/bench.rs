@@ -73,22 +73,7 @@ pub struct BenchArgs {
 
 /// `10000`, `10k`, `1.5M` → a particle count in [1, 10⁸].
 fn parse_count(s: &str) -> Result<usize, String> {
-    let t = s.trim();
-    let (num, mul) = match t.char_indices().last() {
-        Some((k, 'k' | 'K')) => (&t[..k], 1e3),
-        Some((k, 'M' | 'm')) => (&t[..k], 1e6),
-        _ => (t, 1.0),
-    };
-    let v: f64 = num
-        .parse()
-        .map_err(|_| format!("`{s}` is not a particle count such as 10000, 10k or 1M"))?;
-    let n = (v * mul).round();
-    if !(1.0..=1e8).contains(&n) {
-        return Err(format!(
-            "`{s}` is out of range: expected a particle count in [1, 100M]"
-        ));
-    }
-    Ok(n as usize)
+    houle_scene::standard::parse_count(s, 1, 100_000_000)
 }
 
 fn parse_threads(s: &str) -> Result<usize, String> {
@@ -158,11 +143,7 @@ fn config(args: &BenchArgs) -> Result<Config, String> {
     })
 }
 
-/// Particle spacing (m) for about `n` particles in the 1 × 2 m column.
-pub fn spacing_for(n: usize) -> f64 {
-    let per_metre = ((n as f64 / 2.0).sqrt().round()).max(1.0);
-    1.0 / per_metre
-}
+pub use houle_scene::standard::spacing_for;
 
 /// The largest `dfsph` time step at spacing `dx`: the model's default
 /// (0.005 s, the step of the fluid at rest) at the 10k spacing, scaled
@@ -506,16 +487,6 @@ mod tests {
         assert!(parse_count("1e9").is_err());
         assert!(parse_threads("0").is_err());
         assert!(parse_steps("-3").is_err());
-    }
-
-    #[test]
-    fn spacing_gives_about_n_particles() {
-        for n in [10_000usize, 100_000, 1_000_000] {
-            let dx = spacing_for(n);
-            let (nx, ny) = ((1.0 / dx).round(), (2.0 / dx).round());
-            let got = nx * ny;
-            assert!((got - n as f64).abs() / (n as f64) < 0.01, "{n}: {got}");
-        }
     }
 
     #[test]
