@@ -194,7 +194,24 @@ pub fn split_points(points: &[Vec2], s: usize, e: usize, cand: &mut Candidates, 
             // were asserted.
             return unsafe { x86::split_points_avx512(points, s, e, cand, n) };
         }
+        if avx2() && e < GATHER_LIMIT {
+            // SAFETY: AVX2 is present (checked just above); the bounds were
+            // asserted.
+            return unsafe { x86::split_points_avx2(points, s, e, cand, n) };
+        }
     }
+    split_points_scalar(points, s, e, cand, n)
+}
+
+/// The portable path of [`split_points`] (and the tail of the AVX2 one).
+#[inline]
+fn split_points_scalar(
+    points: &[Vec2],
+    s: usize,
+    e: usize,
+    cand: &mut Candidates,
+    n: usize,
+) -> usize {
     for (k, p) in points[s..e].iter().enumerate() {
         cand.x[n + k] = p.x;
         cand.y[n + k] = p.y;
@@ -1931,6 +1948,43 @@ mod x86 {
         o
     }
 
+    /// [`split_points`](super::split_points) with AVX2: 4 points per
+    /// iteration, the last 0–3 one by one.
+    ///
+    /// # Safety
+    /// AVX2; `s <= e <= points.len()`, `e < 2³¹`, `n + (e − s) <=
+    /// LIST_CAP`.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn split_points_avx2(
+        points: &[Vec2],
+        s: usize,
+        e: usize,
+        cand: &mut Candidates,
+        n: usize,
+    ) -> usize {
+        // `Vec2` (glam's DVec2) is two f64, x then y
+        let base = points.as_ptr() as *const f64;
+        let iota = _mm_set_epi32(3, 2, 1, 0);
+        let (mut k, mut o) = (s, n);
+        while k + 4 <= e {
+            // SAFETY: the loads read points k..k + 4 (below e <=
+            // points.len()), the stores write entries o..o + 4 (below n +
+            // (e − s) <= LIST_CAP).
+            unsafe {
+                let lo = _mm256_loadu_pd(base.add(2 * k)); // x0 y0 x1 y1
+                let hi = _mm256_loadu_pd(base.add(2 * k + 4)); // x2 y2 x3 y3
+                let x = _mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_unpacklo_pd(lo, hi));
+                let y = _mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_unpackhi_pd(lo, hi));
+                _mm256_storeu_pd(cand.x.as_mut_ptr().add(o), x);
+                _mm256_storeu_pd(cand.y.as_mut_ptr().add(o), y);
+                let j = _mm_add_epi32(_mm_set1_epi32(k as i32), iota);
+                _mm_storeu_si128(cand.j.as_mut_ptr().add(o) as *mut __m128i, j);
+            }
+            (k, o) = (k + 4, o + 4);
+        }
+        super::split_points_scalar(points, k, e, cand, o)
+    }
+
     /// Store the lanes `inside` of `x_ij`, r² and the indices `j` (the low
     /// 8 of its 16) at entry `n` of the list, compressed to its front: all
     /// 8 lanes are stored (a compressing store to memory is several times
@@ -3648,6 +3702,35 @@ mod tests {
                 cells_of(g, &x, &mut a);
                 set_enabled(true);
                 prop_assert_eq!(&a, &b, "{:?}", isa);
+            }
+        }
+    }
+
+    proptest! {
+        /// The dispatched paths split any range of points into the
+        /// candidates' arrays as the portable path does, from any entry.
+        #[test]
+        fn split_points_matches_scalar(
+            pts in prop::collection::vec((-1.0f64..1.0, -1.0f64..1.0), 0..60),
+            s_frac in 0.0f64..1.0,
+            n in 0usize..40,
+        ) {
+            let pts: Vec<Vec2> = pts.into_iter().map(|(a, b)| Vec2::new(a, b)).collect();
+            let s = ((pts.len() as f64 * s_frac) as usize).min(pts.len());
+            let e = pts.len();
+            let mut want = Candidates::default();
+            let nw = split_points_scalar(&pts, s, e, &mut want, n);
+            for isa in paths() {
+                let mut got = Candidates::default();
+                set_widest(isa);
+                let ng = split_points(&pts, s, e, &mut got, n);
+                set_enabled(true);
+                prop_assert_eq!(ng, nw, "{:?}", isa);
+                for k in n..ng {
+                    prop_assert_eq!(got.j[k], want.j[k]);
+                    prop_assert_eq!(got.x[k].to_bits(), want.x[k].to_bits());
+                    prop_assert_eq!(got.y[k].to_bits(), want.y[k].to_bits());
+                }
             }
         }
     }
