@@ -72,7 +72,7 @@ use crate::domain::Domain;
 use crate::kernel::{Kernel, KernelKind};
 use crate::neighbors::{ForwardCell, Grid, NeighborList};
 use crate::params::{ParamDecl, ParamSet};
-use crate::particles::Boundary;
+use crate::particles::{Boundary, Fluid};
 use crate::world::{Lap, Material, State};
 use crate::{Real, Vec2, par, simd};
 
@@ -327,17 +327,7 @@ impl Wcsph {
         self.walls.resize(b.len(), WallState::default());
         // (costly near the fluid, free elsewhere: small tasks)
         par::fill_split(&mut self.walls, 64, |w| {
-            let zero = (0.0, 0.0, Vec2::ZERO, Vec2::ZERO);
-            let (sw, sp, srx, sv) =
-                grid.fold_neighbors(b.x[w], &f.x, zero, |(sw, sp, srx, sv), j, x_wf, r2| {
-                    let w_wf = k.w(r2.sqrt());
-                    (
-                        sw + w_wf,
-                        sp + f.p[j] * w_wf,
-                        srx + x_wf * (f.rho[j] * w_wf),
-                        sv + f.v[j] * w_wf,
-                    )
-                });
+            let (sw, sp, srx, sv) = wall_sums(grid, k, f, b.x[w]);
             if sw > 0.0 {
                 // No suction from walls when the water bears no tension: a
                 // negative extrapolated pressure would glue free-surface
@@ -599,6 +589,25 @@ impl Wcsph {
             dt = dt.min(0.5 * cfl * h * h / s.material.nu);
         }
         dt
+    }
+}
+
+simd::multiversion! {
+    /// The kernel-weighted sums of the fluid around wall particle position
+    /// `xw` for [`Wcsph::wall_pass`]: Σ W, Σ p W, Σ ρ x_wf W and Σ v W (a
+    /// loop over the neighbours, compiled for the CPU's vector extensions
+    /// like the pair passes; the same operations on every path).
+    fn wall_sums(grid: &Grid, k: Kernel, f: &Fluid, xw: Vec2) -> (Real, Real, Vec2, Vec2) {
+        let zero = (0.0, 0.0, Vec2::ZERO, Vec2::ZERO);
+        grid.fold_neighbors(xw, &f.x, zero, |(sw, sp, srx, sv), j, x_wf, r2| {
+            let w_wf = k.w(r2.sqrt());
+            (
+                sw + w_wf,
+                sp + f.p[j] * w_wf,
+                srx + x_wf * (f.rho[j] * w_wf),
+                sv + f.v[j] * w_wf,
+            )
+        })
     }
 }
 
