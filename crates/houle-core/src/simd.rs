@@ -26,6 +26,24 @@ pub fn prefetch<T>(data: &[T]) {
     prefetch_hint::<{ HINT_READ }, T>(data);
 }
 
+/// The components of `v` as one slice of f64, x then y of each vector
+/// (glam's `DVec2` is `#[repr(C)]`, two f64): for loops that treat both
+/// components alike, which the compiler then vectorises without
+/// separating x from y.
+#[inline(always)]
+pub fn flat(v: &[Vec2]) -> &[f64] {
+    // SAFETY: `Vec2` is `#[repr(C)] { x: f64, y: f64 }` (size 16, align 8,
+    // no padding), so `v.len()` of them are `2·v.len()` f64 in order.
+    unsafe { std::slice::from_raw_parts(v.as_ptr() as *const f64, 2 * v.len()) }
+}
+
+/// [`flat`] for a mutable slice.
+#[inline(always)]
+pub fn flat_mut(v: &mut [Vec2]) -> &mut [f64] {
+    // SAFETY: as in `flat`; the borrow of `v` is moved into the result.
+    unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr() as *mut f64, 2 * v.len()) }
+}
+
 /// As [`prefetch`], for data about to be written (owned, so that the
 /// stores do not wait for it).
 #[inline(always)]

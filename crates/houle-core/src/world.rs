@@ -16,6 +16,7 @@ use crate::domain::{Domain, Placed, Placement, TankMotion};
 use crate::model::Model;
 use crate::neighbors::Grid;
 use crate::particles::{Boundary, Fluid, PermuteScratch};
+use crate::simd::{flat, flat_mut};
 use crate::{Real, Vec2, par};
 use std::time::Instant;
 
@@ -211,24 +212,15 @@ crate::simd::multiversion! {
 }
 
 crate::simd::multiversion! {
-    /// `v ← v + half·a`, then `x ← x + dt·v`, for a chunk of particles (the
-    /// kick and drift of [`State::kick_drift_domain`]; the same operations
-    /// on every path, two particles a vector with AVX2).
-    fn kick_drift_chunk(x: &mut [Vec2], v: &mut [Vec2], a: &[Vec2], half: Real, dt: Real) -> () {
+    /// `v ← v + half·a`, then `x ← x + dt·v`, component by component, for
+    /// a chunk of particles as flat arrays ([`crate::simd::flat`]): the kick
+    /// and drift of [`State::kick_drift_domain`], the same operations on
+    /// every path, 4 components a vector with AVX2.
+    fn kick_drift_flat(x: &mut [Real], v: &mut [Real], a: &[Real], half: Real, dt: Real) -> () {
         for ((x, v), a) in x.iter_mut().zip(v.iter_mut()).zip(a) {
             *v += *a * half;
             *x += *v * dt;
         }
-    }
-}
-
-crate::simd::multiversion! {
-    /// Whether every position of a chunk lies in `[lo, hi]` (a test
-    /// without branches; NaN fails it).
-    fn all_inside(x: &[Vec2], lo: Vec2, hi: Vec2) -> bool {
-        x.iter().fold(true, |ok, x| {
-            ok & (x.x >= lo.x) & (x.x <= hi.x) & (x.y >= lo.y) & (x.y <= hi.y)
-        })
     }
 }
 
@@ -416,11 +408,15 @@ impl State {
         par::map_chunks3(x, v, keep, DOMAIN_CHUNK, domain_chunks, |c, xs, vs, ks| {
             let (mut drained, mut clamps) = (false, 0);
             if let Some((half, dt)) = kick_drift {
-                kick_drift_chunk(xs, vs, &a[c * DOMAIN_CHUNK..][..xs.len()], half, dt);
+                let a = &a[c * DOMAIN_CHUNK..][..xs.len()];
+                kick_drift_flat(flat_mut(xs), flat_mut(vs), flat(a), half, dt);
             }
-            // almost every chunk: all inside that box, so every particle
-            // is kept as it is
-            if untouched && all_inside(xs, lo, hi) {
+            // almost every chunk: all inside that box (a test without
+            // branches; NaN fails it), so every particle is kept as it is
+            let inside = |ok: bool, x: &Vec2| {
+                ok & (x.x >= lo.x) & (x.x <= hi.x) & (x.y >= lo.y) & (x.y <= hi.y)
+            };
+            if untouched && xs.iter().fold(true, inside) {
                 ks.fill(true);
                 return (false, 0);
             }
