@@ -32,6 +32,12 @@ pub fn prefetch<T>(data: &[T]) {
 /// separating x from y.
 #[inline(always)]
 pub fn flat(v: &[Vec2]) -> &[f64] {
+    // (checked when compiled: two f64, no padding)
+    const {
+        assert!(
+            size_of::<Vec2>() == 2 * size_of::<f64>() && align_of::<Vec2>() == align_of::<f64>()
+        )
+    };
     // SAFETY: `Vec2` is `#[repr(C)] { x: f64, y: f64 }` (size 16, align 8,
     // no padding), so `v.len()` of them are `2·v.len()` f64 in order.
     unsafe { std::slice::from_raw_parts(v.as_ptr() as *const f64, 2 * v.len()) }
