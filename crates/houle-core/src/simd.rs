@@ -1972,6 +1972,32 @@ mod x86 {
         o
     }
 
+    /// The x and y of the 4 points `k..k + 4` of the `Vec2` array at
+    /// `base` (glam's DVec2 is two f64, x then y).
+    ///
+    /// # Safety
+    /// AVX2; the 4 points lie in the array.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn points4(base: *const f64, k: usize) -> (__m256d, __m256d) {
+        // SAFETY: per the function's contract.
+        unsafe {
+            let lo = _mm256_loadu_pd(base.add(2 * k)); // x0 y0 x1 y1
+            let hi = _mm256_loadu_pd(base.add(2 * k + 4)); // x2 y2 x3 y3
+            (
+                _mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_unpacklo_pd(lo, hi)),
+                _mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_unpackhi_pd(lo, hi)),
+            )
+        }
+    }
+
+    /// The indices `k..k + 4` as 4 lanes of i32 (`k + 3 < 2³¹`).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn iota4(k: usize) -> __m128i {
+        _mm_add_epi32(_mm_set1_epi32(k as i32), _mm_set_epi32(3, 2, 1, 0))
+    }
+
     /// [`split_points`](super::split_points) with AVX2: 4 points per
     /// iteration, the last 0–3 one by one.
     ///
@@ -1986,23 +2012,17 @@ mod x86 {
         cand: &mut Candidates,
         n: usize,
     ) -> usize {
-        // `Vec2` (glam's DVec2) is two f64, x then y
         let base = points.as_ptr() as *const f64;
-        let iota = _mm_set_epi32(3, 2, 1, 0);
         let (mut k, mut o) = (s, n);
         while k + 4 <= e {
             // SAFETY: the loads read points k..k + 4 (below e <=
             // points.len()), the stores write entries o..o + 4 (below n +
             // (e − s) <= LIST_CAP).
             unsafe {
-                let lo = _mm256_loadu_pd(base.add(2 * k)); // x0 y0 x1 y1
-                let hi = _mm256_loadu_pd(base.add(2 * k + 4)); // x2 y2 x3 y3
-                let x = _mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_unpacklo_pd(lo, hi));
-                let y = _mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_unpackhi_pd(lo, hi));
+                let (x, y) = points4(base, k);
                 _mm256_storeu_pd(cand.x.as_mut_ptr().add(o), x);
                 _mm256_storeu_pd(cand.y.as_mut_ptr().add(o), y);
-                let j = _mm_add_epi32(_mm_set1_epi32(k as i32), iota);
-                _mm_storeu_si128(cand.j.as_mut_ptr().add(o) as *mut __m128i, j);
+                _mm_storeu_si128(cand.j.as_mut_ptr().add(o) as *mut __m128i, iota4(k));
             }
             (k, o) = (k + 4, o + 4);
         }
@@ -2373,11 +2393,17 @@ mod x86 {
                 _mm_storeu_pd(at, _mm_sub_pd(_mm_loadu_pd(at), all[l]));
             }
         };
-        // (a whole quad without a test a lane)
+        each_lane(cnt, sub_lane);
+    }
+
+    /// `f(l)` for the lanes `l < cnt` of 4, in order: a whole quad (the
+    /// common case) without a test a lane.
+    #[inline(always)]
+    fn each_lane(cnt: usize, f: impl FnMut(usize)) {
         if cnt == 4 {
-            (0..4).for_each(sub_lane);
+            (0..4).for_each(f);
         } else {
-            (0..cnt).for_each(sub_lane);
+            (0..cnt).for_each(f);
         }
     }
 
@@ -2466,12 +2492,7 @@ mod x86 {
                         let add_lane = |l: usize| {
                             *(o.cast::<u8>().wrapping_add(jb[l]) as *mut f64) += lanes[l];
                         };
-                        // (a whole quad without a test a lane)
-                        if cnt == 4 {
-                            (0..4).for_each(add_lane);
-                        } else {
-                            (0..cnt).for_each(add_lane);
-                        }
+                        each_lane(cnt, add_lane);
                     }
                 }
             }};
@@ -2935,7 +2956,6 @@ mod x86 {
         let base = points.as_ptr() as *const f64;
         let xiv = (_mm256_set1_pd(xi.x), _mm256_set1_pd(xi.y));
         let r2v = _mm256_set1_pd(r2max);
-        let iota = _mm_set_epi32(3, 2, 1, 0);
         let mut n = list.len;
         let mut k = s;
         while k + 4 <= e {
@@ -2943,13 +2963,9 @@ mod x86 {
             // points.len(); the stores write 4 elements from n, and n + 4
             // <= LIST_CAP (n + (e − k) <= LIST_CAP holds throughout).
             unsafe {
-                let lo = _mm256_loadu_pd(base.add(2 * k)); // x0 y0 x1 y1
-                let hi = _mm256_loadu_pd(base.add(2 * k + 4)); // x2 y2 x3 y3
-                let xj = _mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_unpacklo_pd(lo, hi));
-                let yj = _mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_unpackhi_pd(lo, hi));
+                let (xj, yj) = points4(base, k);
                 let (d, inside) = sift4(xiv, xj, yj, r2v);
-                let j = _mm_add_epi32(_mm_set1_epi32(k as i32), iota);
-                store_kept4(list, n, inside, d, j);
+                store_kept4(list, n, inside, d, iota4(k));
                 n += inside.count_ones() as usize;
             }
             k += 4;
@@ -2987,10 +3003,7 @@ mod x86 {
             // SAFETY: the loads read points k..k + 4 (below x.len()), the
             // store writes out[k..k + 4].
             unsafe {
-                let lo = _mm256_loadu_pd(base.add(2 * k));
-                let hi = _mm256_loadu_pd(base.add(2 * k + 4));
-                let px = _mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_unpacklo_pd(lo, hi));
-                let py = _mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_unpackhi_pd(lo, hi));
+                let (px, py) = points4(base, k);
                 let cx = cell(_mm256_mul_pd(_mm256_sub_pd(px, ox), ix), mx);
                 let cy = cell(_mm256_mul_pd(_mm256_sub_pd(py, oy), iy), my);
                 let c = _mm_add_epi32(_mm_mullo_epi32(cy, nx), cx);
