@@ -169,11 +169,11 @@ impl Grid {
         crate::par::join(
             || {
                 count_a.fill(0);
-                first.iter().for_each(|&c| count_a[c as usize] += 1)
+                count_runs(first, count_a);
             },
             || {
                 count_b.fill(0);
-                second.iter().for_each(|&c| count_b[c as usize] += 1)
+                count_runs(second, count_b);
             },
         );
         // the prefix sum in a register (not through the array just
@@ -197,24 +197,8 @@ impl Grid {
         let cell_of = &self.cell_of;
         let mid = mid as u32;
         crate::par::join(
-            || {
-                for (i, &c) in cell_of.iter().enumerate() {
-                    if c < mid {
-                        let k = &mut cursor_a[c as usize];
-                        order_a[*k as usize] = i as u32;
-                        *k += 1;
-                    }
-                }
-            },
-            || {
-                for (i, &c) in cell_of.iter().enumerate() {
-                    if c >= mid {
-                        let k = &mut cursor_b[(c - mid) as usize];
-                        order_b[*k as usize - cut] = i as u32;
-                        *k += 1;
-                    }
-                }
-            },
+            || scatter_runs(cell_of, 0..mid, cursor_a, order_a, 0),
+            || scatter_runs(cell_of, mid..u32::MAX, cursor_b, order_b, cut as u32),
         );
     }
 
@@ -692,6 +676,69 @@ pub struct ForwardCell {
     lists: Box<[NeighborList; 2]>,
 }
 
+/// `count[c] += 1` for every `c` of `cells`, a run of equal cells at a
+/// time (the points are mostly sorted by cell from the last rebuild):
+/// one update a run, not a chain of store-to-load round trips through
+/// the same count.
+fn count_runs(cells: &[u32], count: &mut [u32]) {
+    let Some(&first) = cells.first() else {
+        return;
+    };
+    let (mut c, mut run) = (first, 0);
+    for &d in cells {
+        if d != c {
+            count[c as usize] += run;
+            (c, run) = (d, 0);
+        }
+        run += 1;
+    }
+    count[c as usize] += run;
+}
+
+/// The scatter of the counting sort for the cells in `range`: for each
+/// point `i` in order whose cell `c = cells[i]` lies in it, `order[k −
+/// base] = i` with `k = cursor[c − range.start]`, then that cursor
+/// incremented. The cursor of the current run of equal cells stays in a
+/// register (see [`count_runs`]); the same order as one point at a time.
+fn scatter_runs(
+    cells: &[u32],
+    range: std::ops::Range<u32>,
+    cursor: &mut [u32],
+    order: &mut [u32],
+    base: u32,
+) {
+    let Some(&first) = cells.first() else {
+        return;
+    };
+    let (lo, hi) = (range.start, range.end);
+    let inside = |c: u32| c >= lo && c < hi;
+    // the run's cell and its cursor (meaningful where the cell is inside)
+    let mut c = first;
+    let mut k = if inside(c) {
+        cursor[(c - lo) as usize]
+    } else {
+        0
+    };
+    for (i, &d) in cells.iter().enumerate() {
+        if d != c {
+            if inside(c) {
+                cursor[(c - lo) as usize] = k;
+            }
+            c = d;
+            if inside(c) {
+                k = cursor[(c - lo) as usize];
+            }
+        }
+        if inside(c) {
+            order[(k - base) as usize] = i as u32;
+            k += 1;
+        }
+    }
+    if inside(c) {
+        cursor[(c - lo) as usize] = k;
+    }
+}
+
 /// The candidates of a [`ForwardCell`]: positions split into x and y, and
 /// their indices.
 #[derive(Clone, Debug)]
@@ -859,6 +906,43 @@ pub fn brute_force_neighbors(
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    proptest! {
+        /// The run-wise count and scatter of the counting sort give the
+        /// counts and the order of the one-point-at-a-time loops, for
+        /// cells in runs (mostly sorted, as from a previous rebuild) and
+        /// not, and for any split of the cells between the two halves.
+        #[test]
+        fn run_wise_counting_sort_matches_point_wise(
+            runs in proptest::collection::vec((0u32..40, 1usize..12), 0..60),
+            mid in 0u32..41,
+        ) {
+            let cells: Vec<u32> = runs.iter().flat_map(|&(c, n)| std::iter::repeat_n(c, n)).collect();
+            let mut count = vec![0u32; 40];
+            count_runs(&cells, &mut count);
+            let mut want = vec![0u32; 40];
+            for &c in &cells {
+                want[c as usize] += 1;
+            }
+            prop_assert_eq!(&count, &want);
+            // the exclusive prefix sums are the cursors; split at `mid`
+            let start: Vec<u32> = (0..40).map(|c| want[..c].iter().sum()).collect();
+            let cut = start.get(mid as usize).copied().unwrap_or(cells.len() as u32);
+            let mut order = vec![u32::MAX; cells.len()];
+            let (oa, ob) = order.split_at_mut(cut as usize);
+            let (mut ca, mut cb) = (start[..mid as usize].to_vec(), start[mid as usize..].to_vec());
+            scatter_runs(&cells, 0..mid, &mut ca, oa, 0);
+            scatter_runs(&cells, mid..u32::MAX, &mut cb, ob, cut);
+            let mut cursor = start.clone();
+            let mut reference = vec![0u32; cells.len()];
+            for (i, &c) in cells.iter().enumerate() {
+                reference[cursor[c as usize] as usize] = i as u32;
+                cursor[c as usize] += 1;
+            }
+            prop_assert_eq!(order, reference);
+            prop_assert_eq!([ca, cb].concat(), cursor);
+        }
+    }
 
     fn grid_sets(grid: &Grid, pts: &[Vec2]) -> Vec<Vec<usize>> {
         pts.iter()
