@@ -85,7 +85,24 @@ impl Fluid {
             id,
             ..
         } = self;
-        let PermuteScratch { v2, r, u } = scratch;
+        let PermuteScratch { v2, r, u, moved } = scratch;
+        let moved = moved_positions(order, moved);
+        if moved.0.len() + moved.1.len() <= order.len() / SPARSE_FRACTION {
+            // Few particles changed places (most steps: a particle
+            // moves a small fraction of a cell per step): only those
+            // entries are rewritten, in place, with the same values.
+            let k = moved;
+            sparse_two(x, v2, rho, r, order, k);
+            sparse_two(v, v2, m, r, order, k);
+            if derived {
+                sparse_two(a, v2, drho, r, order, k);
+                sparse_two(y0, r, id, u, order, k);
+                sparse_one(p, r, order, k);
+            } else {
+                sparse_two(y0, r, id, u, order, k);
+            }
+            return;
+        }
         // Two arrays at a time, one of positions or velocities and one of
         // scalars, each with its own scratch (no more scratch than a serial
         // reorder: 16 + 8 + 4 bytes a particle). Each thread takes the same
@@ -168,6 +185,62 @@ fn reorder_two<A: Copy + Default + Send + Sync, B: Copy + Default + Send + Sync>
     std::mem::swap(b, tb);
 }
 
+/// The sparse reorder of [`Fluid::permute_kept`] applies where at most
+/// one particle in this many changed places.
+const SPARSE_FRACTION: usize = 16;
+
+/// The positions `k` with `order[k] ≠ k`, in order: those of the first
+/// half of `order` in `moved[0]`, of the second in `moved[1]` (each
+/// half's scan on its own thread).
+fn moved_positions<'a>(order: &[u32], moved: &'a mut [Vec<u32>; 2]) -> (&'a [u32], &'a [u32]) {
+    let h = order.len() / 2;
+    let [m0, m1] = moved;
+    let scan = |m: &mut Vec<u32>, o: &[u32], base: usize| {
+        m.clear();
+        m.extend(
+            o.iter()
+                .enumerate()
+                .filter(|&(k, &j)| j as usize != base + k)
+                .map(|(k, _)| (base + k) as u32),
+        );
+    };
+    crate::par::join(|| scan(m0, &order[..h], 0), || scan(m1, &order[h..], h));
+    (&m0[..], &m1[..])
+}
+
+/// `a[k] ← a[order[k]]` and `b[k] ← b[order[k]]` for the positions `k`
+/// of `moved` (those where `order[k] ≠ k`), in place through the
+/// scratch: the old values gathered first (the old positions of the
+/// moved entries are moved positions too), then stored.
+fn sparse_two<A: Copy, B: Copy>(
+    a: &mut [A],
+    ta: &mut Vec<A>,
+    b: &mut [B],
+    tb: &mut Vec<B>,
+    order: &[u32],
+    moved: (&[u32], &[u32]),
+) {
+    let all = || moved.0.iter().chain(moved.1);
+    ta.clear();
+    ta.extend(all().map(|&k| a[order[k as usize] as usize]));
+    tb.clear();
+    tb.extend(all().map(|&k| b[order[k as usize] as usize]));
+    for ((&k, &va), &vb) in all().zip(ta.iter()).zip(tb.iter()) {
+        a[k as usize] = va;
+        b[k as usize] = vb;
+    }
+}
+
+/// [`sparse_two`] of one array.
+fn sparse_one<A: Copy>(a: &mut [A], ta: &mut Vec<A>, order: &[u32], moved: (&[u32], &[u32])) {
+    let all = || moved.0.iter().chain(moved.1);
+    ta.clear();
+    ta.extend(all().map(|&k| a[order[k as usize] as usize]));
+    for (&k, &va) in all().zip(ta.iter()) {
+        a[k as usize] = va;
+    }
+}
+
 /// `a[k] ← a[order[k]]` for every `k`, through the scratch `t` (swapped).
 fn reorder<A: Copy + Default>(a: &mut Vec<A>, t: &mut Vec<A>, order: &[u32]) {
     t.clear();
@@ -182,6 +255,8 @@ pub struct PermuteScratch {
     v2: Vec<Vec2>,
     r: Vec<Real>,
     u: Vec<u32>,
+    /// The positions that changed, per half ([`moved_positions`]).
+    moved: [Vec<u32>; 2],
 }
 
 /// Boundary (wall and obstacle) particles of the Adami et al. (2012) wall
@@ -236,5 +311,66 @@ impl Boundary {
         apply(&mut self.v_ghost, order);
         apply(&mut self.m, order);
         apply(&mut self.body, order);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// A fluid of `n` particles whose every field differs from particle
+    /// to particle.
+    fn fluid(n: usize) -> Fluid {
+        let mut f = Fluid::default();
+        for i in 0..n {
+            let s = i as Real;
+            f.push(
+                Vec2::new(s, -s),
+                Vec2::new(2.0 * s, 0.5),
+                1.0 + s,
+                1000.0 + s,
+            );
+            f.a[i] = Vec2::new(3.0 * s, 1.0);
+            f.drho[i] = -s;
+            f.p[i] = 10.0 * s;
+        }
+        f
+    }
+
+    proptest! {
+        /// The reorder gives every array `new[k] = old[order[k]]`, on its
+        /// sparse path (few entries moved) as on its full one, and with
+        /// the same scratch reused from one call to the next.
+        #[test]
+        fn permute_gathers_by_order(
+            n in 1usize..400,
+            swaps in proptest::collection::vec((any::<u16>(), any::<u16>()), 0..60),
+            derived in any::<bool>(),
+        ) {
+            let mut order: Vec<u32> = (0..n as u32).collect();
+            for &(a, b) in &swaps {
+                order.swap(a as usize % n, b as usize % n);
+            }
+            let mut scratch = PermuteScratch::default();
+            for _ in 0..2 {
+                let (old, mut new) = (fluid(n), fluid(n));
+                new.permute_kept(&order, &mut scratch, derived);
+                let at = |k: usize| order[k] as usize;
+                for k in 0..n {
+                    prop_assert_eq!(new.x[k], old.x[at(k)]);
+                    prop_assert_eq!(new.v[k], old.v[at(k)]);
+                    prop_assert_eq!(new.rho[k], old.rho[at(k)]);
+                    prop_assert_eq!(new.m[k], old.m[at(k)]);
+                    prop_assert_eq!(new.id[k], old.id[at(k)]);
+                    prop_assert_eq!(new.y0[k], old.y0[at(k)]);
+                    // the derived arrays reordered only when asked
+                    let d = if derived { at(k) } else { k };
+                    prop_assert_eq!(new.a[k], old.a[d]);
+                    prop_assert_eq!(new.drho[k], old.drho[d]);
+                    prop_assert_eq!(new.p[k], old.p[d]);
+                }
+            }
+        }
     }
 }
