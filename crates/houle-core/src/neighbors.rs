@@ -43,6 +43,10 @@ pub struct Grid {
     /// Scratch of `rebuild`: the next free slot of every cell (kept, so
     /// that a rebuild allocates nothing once the grid has its size).
     cursor: Vec<u32>,
+    /// Scratch of `rebuild`: the lowest and highest cell of each block of
+    /// [`SPAN_BLOCK`] points, so that each half of the scatter skips the
+    /// blocks without a cell of its own.
+    spans: Vec<(u32, u32)>,
     /// Per cell, whether it or one of its neighbour cells holds a point
     /// ([`Grid::mark_near`]; empty, as after every rebuild, when unknown):
     /// a search from a cell without lets [`Grid::fold_neighbor_lists`]
@@ -98,6 +102,7 @@ impl Grid {
             order: Vec::new(),
             sorted: false,
             cursor: Vec::new(),
+            spans: Vec::new(),
             near: Vec::new(),
         }
     }
@@ -164,16 +169,20 @@ impl Grid {
         self.cell_start.resize(ncell + 1, 0);
         self.cell_start[0] = 0;
         self.cursor.resize(ncell, 0);
-        let (first, second) = self.cell_of.split_at(n / 2);
+        // (halves at a block boundary, each block's span from its half)
+        let h = n / 2 / SPAN_BLOCK * SPAN_BLOCK;
+        self.spans.resize(n.div_ceil(SPAN_BLOCK), (0, 0));
+        let (first, second) = self.cell_of.split_at(h);
+        let (spans_a, spans_b) = self.spans.split_at_mut(h / SPAN_BLOCK);
         let (count_a, count_b) = (&mut self.cell_start[1..], &mut self.cursor[..]);
         crate::par::join(
             || {
                 count_a.fill(0);
-                count_runs(first, count_a);
+                count_runs(first, count_a, spans_a);
             },
             || {
                 count_b.fill(0);
-                count_runs(second, count_b);
+                count_runs(second, count_b, spans_b);
             },
         );
         // the prefix sum in a register (not through the array just
@@ -194,11 +203,11 @@ impl Grid {
         self.order.resize(n, 0);
         let (order_a, order_b) = self.order.split_at_mut(cut);
         let (cursor_a, cursor_b) = self.cursor.split_at_mut(mid);
-        let cell_of = &self.cell_of;
+        let (cell_of, spans) = (&self.cell_of, &self.spans);
         let mid = mid as u32;
         crate::par::join(
-            || scatter_runs(cell_of, 0..mid, cursor_a, order_a, 0),
-            || scatter_runs(cell_of, mid..u32::MAX, cursor_b, order_b, cut as u32),
+            || scatter_runs(cell_of, spans, 0..mid, cursor_a, order_a, 0),
+            || scatter_runs(cell_of, spans, mid..u32::MAX, cursor_b, order_b, cut as u32),
         );
     }
 
@@ -676,66 +685,83 @@ pub struct ForwardCell {
     lists: Box<[NeighborList; 2]>,
 }
 
+/// Points per block of the counting sort's spans ([`count_runs`]).
+const SPAN_BLOCK: usize = 1024;
+
 /// `count[c] += 1` for every `c` of `cells`, a run of equal cells at a
 /// time (the points are mostly sorted by cell from the last rebuild):
 /// one update a run, not a chain of store-to-load round trips through
-/// the same count.
-fn count_runs(cells: &[u32], count: &mut [u32]) {
-    let Some(&first) = cells.first() else {
-        return;
-    };
-    let (mut c, mut run) = (first, 0);
-    for &d in cells {
-        if d != c {
-            count[c as usize] += run;
-            (c, run) = (d, 0);
+/// the same count. `spans[b]` gets the lowest and highest cell of block
+/// `b` of [`SPAN_BLOCK`] points (`spans` has a span per block).
+fn count_runs(cells: &[u32], count: &mut [u32], spans: &mut [(u32, u32)]) {
+    assert_eq!(spans.len(), cells.len().div_ceil(SPAN_BLOCK));
+    for (block, span) in cells.chunks(SPAN_BLOCK).zip(spans) {
+        // (a loop the compiler vectorises)
+        *span = block
+            .iter()
+            .fold((u32::MAX, 0), |(lo, hi), &c| (lo.min(c), hi.max(c)));
+        let (mut c, mut run) = (block[0], 0);
+        for &d in block {
+            if d != c {
+                count[c as usize] += run;
+                (c, run) = (d, 0);
+            }
+            run += 1;
         }
-        run += 1;
+        count[c as usize] += run;
     }
-    count[c as usize] += run;
 }
 
 /// The scatter of the counting sort for the cells in `range`: for each
 /// point `i` in order whose cell `c = cells[i]` lies in it, `order[k −
 /// base] = i` with `k = cursor[c − range.start]`, then that cursor
-/// incremented. The cursor of the current run of equal cells stays in a
-/// register (see [`count_runs`]); the same order as one point at a time.
+/// incremented. The blocks whose span ([`count_runs`]: one per
+/// [`SPAN_BLOCK`] points) misses `range` are skipped (with points
+/// mostly sorted by cell, each half of the scatter reads about half of
+/// them); in a block, the cursor of the current run of equal cells stays
+/// in a register. The same order as one point at a time.
 fn scatter_runs(
     cells: &[u32],
+    spans: &[(u32, u32)],
     range: std::ops::Range<u32>,
     cursor: &mut [u32],
     order: &mut [u32],
     base: u32,
 ) {
-    let Some(&first) = cells.first() else {
-        return;
-    };
     let (lo, hi) = (range.start, range.end);
     let inside = |c: u32| c >= lo && c < hi;
-    // the run's cell and its cursor (meaningful where the cell is inside)
-    let mut c = first;
-    let mut k = if inside(c) {
-        cursor[(c - lo) as usize]
-    } else {
-        0
-    };
-    for (i, &d) in cells.iter().enumerate() {
-        if d != c {
-            if inside(c) {
-                cursor[(c - lo) as usize] = k;
+    for (b, block) in cells.chunks(SPAN_BLOCK).enumerate() {
+        let (min, max) = spans[b];
+        if max < lo || min >= hi {
+            continue;
+        }
+        let s = b * SPAN_BLOCK;
+        // the run's cell and its cursor (meaningful where the cell is
+        // inside)
+        let mut c = block[0];
+        let mut k = if inside(c) {
+            cursor[(c - lo) as usize]
+        } else {
+            0
+        };
+        for (i, &d) in block.iter().enumerate() {
+            if d != c {
+                if inside(c) {
+                    cursor[(c - lo) as usize] = k;
+                }
+                c = d;
+                if inside(c) {
+                    k = cursor[(c - lo) as usize];
+                }
             }
-            c = d;
             if inside(c) {
-                k = cursor[(c - lo) as usize];
+                order[(k - base) as usize] = (s + i) as u32;
+                k += 1;
             }
         }
         if inside(c) {
-            order[(k - base) as usize] = i as u32;
-            k += 1;
+            cursor[(c - lo) as usize] = k;
         }
-    }
-    if inside(c) {
-        cursor[(c - lo) as usize] = k;
     }
 }
 
@@ -910,16 +936,28 @@ mod tests {
     proptest! {
         /// The run-wise count and scatter of the counting sort give the
         /// counts and the order of the one-point-at-a-time loops, for
-        /// cells in runs (mostly sorted, as from a previous rebuild) and
-        /// not, and for any split of the cells between the two halves.
+        /// cells in runs, sorted (as from a previous rebuild: the halves
+        /// skip blocks) or not, and for any split of the cells between
+        /// the two halves.
         #[test]
         fn run_wise_counting_sort_matches_point_wise(
-            runs in proptest::collection::vec((0u32..40, 1usize..12), 0..60),
+            mut runs in proptest::collection::vec((0u32..40, 1usize..120), 0..60),
             mid in 0u32..41,
+            sorted in any::<bool>(),
         ) {
+            // sorted runs: blocks that one half or the other skips
+            if sorted {
+                runs.sort();
+            }
             let cells: Vec<u32> = runs.iter().flat_map(|&(c, n)| std::iter::repeat_n(c, n)).collect();
             let mut count = vec![0u32; 40];
-            count_runs(&cells, &mut count);
+            let mut spans = vec![(0, 0); cells.len().div_ceil(SPAN_BLOCK)];
+            count_runs(&cells, &mut count, &mut spans);
+            for (b, block) in cells.chunks(SPAN_BLOCK).enumerate() {
+                let lo = *block.iter().min().unwrap();
+                let hi = *block.iter().max().unwrap();
+                prop_assert_eq!(spans[b], (lo, hi));
+            }
             let mut want = vec![0u32; 40];
             for &c in &cells {
                 want[c as usize] += 1;
@@ -931,8 +969,8 @@ mod tests {
             let mut order = vec![u32::MAX; cells.len()];
             let (oa, ob) = order.split_at_mut(cut as usize);
             let (mut ca, mut cb) = (start[..mid as usize].to_vec(), start[mid as usize..].to_vec());
-            scatter_runs(&cells, 0..mid, &mut ca, oa, 0);
-            scatter_runs(&cells, mid..u32::MAX, &mut cb, ob, cut);
+            scatter_runs(&cells, &spans, 0..mid, &mut ca, oa, 0);
+            scatter_runs(&cells, &spans, mid..u32::MAX, &mut cb, ob, cut);
             let mut cursor = start.clone();
             let mut reference = vec![0u32; cells.len()];
             for (i, &c) in cells.iter().enumerate() {
