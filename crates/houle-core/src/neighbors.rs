@@ -186,13 +186,15 @@ impl Grid {
             },
         );
         // the prefix sum in a register (not through the array just
-        // stored: a chain of store-to-load round trips)
+        // stored: a chain of store-to-load round trips), each cell's
+        // start into its cursor as well
         let mut start = 0;
-        for c in 0..ncell {
-            start += self.cell_start[c + 1] + self.cursor[c];
+        for (c, cursor) in self.cursor.iter_mut().enumerate() {
+            let count = self.cell_start[c + 1] + *cursor;
+            *cursor = start;
+            start += count;
             self.cell_start[c + 1] = start;
         }
-        self.cursor.copy_from_slice(&self.cell_start[..ncell]);
         // the scatter: the cells below `mid` (about half of the points)
         // fill order[..cut], the others order[cut..]
         let mid = self
