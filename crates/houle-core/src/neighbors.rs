@@ -134,8 +134,9 @@ impl Grid {
     }
 
     /// Sort the points into cells (a stable counting sort, O(n + cells)):
-    /// the cell of every point and the counts in two halves of the
-    /// points, then the scatter in two halves of the cells, each in
+    /// the cell of every point and the counts in two parts of the points
+    /// (split at a block of [`SPAN_BLOCK`]), then the scatter in two halves
+    /// of the cells, each in
     /// parallel (each half writes its own part of the order). The order is
     /// the one a serial stable sort gives, whatever the threads.
     pub fn rebuild(&mut self, x: &[Vec2]) {
@@ -209,7 +210,16 @@ impl Grid {
         let mid = mid as u32;
         crate::par::join(
             || scatter_runs(cell_of, spans, 0..mid, cursor_a, order_a, 0),
-            || scatter_runs(cell_of, spans, mid..u32::MAX, cursor_b, order_b, cut as u32),
+            || {
+                scatter_runs(
+                    cell_of,
+                    spans,
+                    mid..ncell as u32,
+                    cursor_b,
+                    order_b,
+                    cut as u32,
+                )
+            },
         );
     }
 
@@ -972,7 +982,7 @@ mod tests {
             let (oa, ob) = order.split_at_mut(cut as usize);
             let (mut ca, mut cb) = (start[..mid as usize].to_vec(), start[mid as usize..].to_vec());
             scatter_runs(&cells, &spans, 0..mid, &mut ca, oa, 0);
-            scatter_runs(&cells, &spans, mid..u32::MAX, &mut cb, ob, cut);
+            scatter_runs(&cells, &spans, mid..40, &mut cb, ob, cut);
             let mut cursor = start.clone();
             let mut reference = vec![0u32; cells.len()];
             for (i, &c) in cells.iter().enumerate() {
@@ -1224,12 +1234,16 @@ mod tests {
         /// The rebuild's order is the stable sort of the points by cell
         /// (what a serial counting sort gives), however the points fall
         /// on the two halves it splits the work into: all in one cell,
-        /// clustered, spread, outside the grid.
+        /// clustered, spread, outside the grid; and, rebuilt on the points
+        /// sorted by the first order with a few of them moved, with the
+        /// blocks each half of the scatter skips (enough points for
+        /// several blocks).
         #[test]
         fn rebuild_order_is_the_stable_sort_by_cell(
-            pts in prop::collection::vec((-0.5f64..2.5, -0.5f64..1.5), 0..400),
+            pts in prop::collection::vec((-0.5f64..2.5, -0.5f64..1.5), 0..6000),
             cluster in 0.0f64..1.0,
             period in prop::option::of(Just(2.0)),
+            moved in prop::collection::vec((any::<u16>(), -0.5f64..2.5, -0.5f64..1.5), 0..8),
         ) {
             // `cluster` pulls the points towards one spot (1: one cell)
             let pts: Vec<Vec2> = pts
@@ -1237,19 +1251,32 @@ mod tests {
                 .map(|&(x, y)| Vec2::new(x, y).lerp(Vec2::new(0.55, 0.55), cluster))
                 .collect();
             let mut grid = Grid::new(Vec2::ZERO, Vec2::new(2.0, 1.0), 0.1, period);
-            grid.rebuild(&pts);
-            let cell = |p: Vec2| {
-                let (cx, cy) = grid.cell_coords(p);
-                cy * grid.nx + cx
+            let check = |grid: &mut Grid, pts: &[Vec2]| -> Result<(), TestCaseError> {
+                grid.rebuild(pts);
+                let cell = |p: Vec2| {
+                    let (cx, cy) = grid.cell_coords(p);
+                    cy * grid.nx + cx
+                };
+                let mut want: Vec<u32> = (0..pts.len() as u32).collect();
+                want.sort_by_key(|&i| cell(pts[i as usize]));
+                prop_assert_eq!(grid.order(), &want[..]);
+                for (c, w) in grid.cell_start.windows(2).enumerate() {
+                    for &i in &grid.order()[w[0] as usize..w[1] as usize] {
+                        prop_assert_eq!(cell(pts[i as usize]), c);
+                    }
+                }
+                Ok(())
             };
-            let mut want: Vec<u32> = (0..pts.len() as u32).collect();
-            want.sort_by_key(|&i| cell(pts[i as usize]));
-            prop_assert_eq!(grid.order(), &want[..]);
-            for (c, w) in grid.cell_start.windows(2).enumerate() {
-                for &i in &grid.order()[w[0] as usize..w[1] as usize] {
-                    prop_assert_eq!(cell(pts[i as usize]), c);
+            check(&mut grid, &pts)?;
+            // the points in cell order, a few moved anywhere
+            let mut sorted: Vec<Vec2> = grid.order().iter().map(|&i| pts[i as usize]).collect();
+            if !sorted.is_empty() {
+                for &(k, x, y) in &moved {
+                    let n = sorted.len();
+                    sorted[k as usize % n] = Vec2::new(x, y);
                 }
             }
+            check(&mut grid, &sorted)?;
         }
     }
 

@@ -85,6 +85,11 @@ impl Fluid {
             id,
             ..
         } = self;
+        assert_eq!(
+            order.len(),
+            x.len(),
+            "an order for another number of particles"
+        );
         let PermuteScratch { v2, r, u, moved } = scratch;
         let moved = moved_positions(order, moved);
         if moved.0.len() + moved.1.len() <= order.len() / SPARSE_FRACTION {
@@ -105,7 +110,8 @@ impl Fluid {
         }
         // Two arrays at a time, one of positions or velocities and one of
         // scalars, each with its own scratch (no more scratch than a serial
-        // reorder: 16 + 8 + 4 bytes a particle). Each thread takes the same
+        // reorder: 16 + 8 + 4 bytes a particle, and the moved positions of
+        // up to a sixteenth of them). Each thread takes the same
         // half of both, the half of the particles the other loops of a
         // step mostly give it, so it reads and writes memory its own core
         // holds; splitting by arrays instead (one thread x and v, the other
@@ -191,9 +197,12 @@ const SPARSE_FRACTION: usize = 16;
 
 /// The positions `k` with `order[k] ≠ k`, in order: those of the first
 /// half of `order` in `moved[0]`, of the second in `moved[1]` (each
-/// half's scan on its own thread).
+/// half's scan on its own thread). Each half stops once it holds more
+/// than `n / SPARSE_FRACTION`: past that the sparse reorder does not
+/// apply.
 fn moved_positions<'a>(order: &[u32], moved: &'a mut [Vec<u32>; 2]) -> (&'a [u32], &'a [u32]) {
     let h = order.len() / 2;
+    let most = order.len() / SPARSE_FRACTION + 1;
     let [m0, m1] = moved;
     let scan = |m: &mut Vec<u32>, o: &[u32], base: usize| {
         m.clear();
@@ -201,7 +210,8 @@ fn moved_positions<'a>(order: &[u32], moved: &'a mut [Vec<u32>; 2]) -> (&'a [u32
             o.iter()
                 .enumerate()
                 .filter(|&(k, &j)| j as usize != base + k)
-                .map(|(k, _)| (base + k) as u32),
+                .map(|(k, _)| (base + k) as u32)
+                .take(most),
         );
     };
     crate::par::join(|| scan(m0, &order[..h], 0), || scan(m1, &order[h..], h));
@@ -210,8 +220,7 @@ fn moved_positions<'a>(order: &[u32], moved: &'a mut [Vec<u32>; 2]) -> (&'a [u32
 
 /// `a[k] ← a[order[k]]` and `b[k] ← b[order[k]]` for the positions `k`
 /// of `moved` (those where `order[k] ≠ k`), in place through the
-/// scratch: the old values gathered first (the old positions of the
-/// moved entries are moved positions too), then stored.
+/// scratch: every old value read before any is stored.
 fn sparse_two<A: Copy, B: Copy>(
     a: &mut [A],
     ta: &mut Vec<A>,
@@ -353,7 +362,10 @@ mod tests {
                 order.swap(a as usize % n, b as usize % n);
             }
             let mut scratch = PermuteScratch::default();
-            for _ in 0..2 {
+            // then the reverse order with the same scratch (the full path
+            // where the first took the sparse one)
+            let reverse: Vec<u32> = (0..n as u32).rev().collect();
+            for order in [order, reverse] {
                 let (old, mut new) = (fluid(n), fluid(n));
                 new.permute_kept(&order, &mut scratch, derived);
                 let at = |k: usize| order[k] as usize;
