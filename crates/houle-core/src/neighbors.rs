@@ -186,15 +186,21 @@ impl Grid {
                 count_runs(second, count_b, spans_b);
             },
         );
-        // the prefix sum in a register (not through the array just
-        // stored: a chain of store-to-load round trips), each cell's
-        // start into its cursor as well
-        let mut start = 0;
-        for (c, cursor) in self.cursor.iter_mut().enumerate() {
-            let count = self.cell_start[c + 1] + *cursor;
-            *cursor = start;
-            start += count;
-            self.cell_start[c + 1] = start;
+        // the prefix sum, each half of the cells on its own thread (the
+        // counts lie in both threads' caches), then the first half's total
+        // added to the second's
+        let m = ncell / 2;
+        let (ends_a, ends_b) = self.cell_start[1..].split_at_mut(m);
+        let (cursor_a, cursor_b) = self.cursor.split_at_mut(m);
+        let (mut total_a, mut total_b) = (0, 0);
+        crate::par::join(
+            || total_a = prefix_counts(ends_a, cursor_a),
+            || total_b = prefix_counts(ends_b, cursor_b),
+        );
+        debug_assert_eq!(total_a + total_b, n as u32);
+        for (e, c) in ends_b.iter_mut().zip(cursor_b.iter_mut()) {
+            *e += total_a;
+            *c += total_a;
         }
         // the scatter: the cells below `mid` (about half of the points)
         // fill order[..cut], the others order[cut..]
@@ -695,6 +701,22 @@ pub struct ForwardCell {
     ready: Option<usize>,
     slot: usize,
     lists: Box<[NeighborList; 2]>,
+}
+
+/// The prefix sum of a range of cells from 0: each cell's count, the
+/// first half's in `ends[c]` and the second's in `starts[c]`, replaced by
+/// its start in `starts` and its end in `ends`; returns the range's
+/// total. (The sum in a register, not through the array just stored: a
+/// chain of store-to-load round trips.)
+fn prefix_counts(ends: &mut [u32], starts: &mut [u32]) -> u32 {
+    let mut start = 0;
+    for (e, s) in ends.iter_mut().zip(starts.iter_mut()) {
+        let count = *e + *s;
+        *s = start;
+        start += count;
+        *e = start;
+    }
+    start
 }
 
 /// Points per block of the counting sort's spans ([`count_runs`]).
