@@ -134,11 +134,11 @@ impl Grid {
     }
 
     /// Sort the points into cells (a stable counting sort, O(n + cells)):
-    /// the cell of every point and the counts in two parts of the points
-    /// (split at a block of [`SPAN_BLOCK`]), then the scatter in two halves
-    /// of the cells, each in
-    /// parallel (each half writes its own part of the order). The order is
-    /// the one a serial stable sort gives, whatever the threads.
+    /// the cell of every point, the counts in two parts of the points
+    /// (split at a block of [`SPAN_BLOCK`]), the prefix sum and then the
+    /// scatter in two halves of the cells, each in parallel (each half
+    /// writes its own part of the order). The order is the one a serial
+    /// stable sort gives, whatever the threads.
     pub fn rebuild(&mut self, x: &[Vec2]) {
         let ncell = self.nx * self.ny;
         let n = x.len();

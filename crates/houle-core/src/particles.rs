@@ -97,14 +97,16 @@ impl Fluid {
             // moves a small fraction of a cell per step): only those
             // entries are rewritten, in place, with the same values.
             let k = moved;
-            sparse_two(x, v2, rho, r, order, k);
-            sparse_two(v, v2, m, r, order, k);
+            sparse(x, v2, order, k);
+            sparse(v, v2, order, k);
+            for s in [&mut *rho, m, y0] {
+                sparse(s, r, order, k);
+            }
+            sparse(id, u, order, k);
             if derived {
-                sparse_two(a, v2, drho, r, order, k);
-                sparse_two(y0, r, id, u, order, k);
-                sparse_one(p, r, order, k);
-            } else {
-                sparse_two(y0, r, id, u, order, k);
+                sparse(a, v2, order, k);
+                sparse(drho, r, order, k);
+                sparse(p, r, order, k);
             }
             return;
         }
@@ -218,30 +220,10 @@ fn moved_positions<'a>(order: &[u32], moved: &'a mut [Vec<u32>; 2]) -> (&'a [u32
     (&m0[..], &m1[..])
 }
 
-/// `a[k] ← a[order[k]]` and `b[k] ← b[order[k]]` for the positions `k`
-/// of `moved` (those where `order[k] ≠ k`), in place through the
-/// scratch: every old value read before any is stored.
-fn sparse_two<A: Copy, B: Copy>(
-    a: &mut [A],
-    ta: &mut Vec<A>,
-    b: &mut [B],
-    tb: &mut Vec<B>,
-    order: &[u32],
-    moved: (&[u32], &[u32]),
-) {
-    let all = || moved.0.iter().chain(moved.1);
-    ta.clear();
-    ta.extend(all().map(|&k| a[order[k as usize] as usize]));
-    tb.clear();
-    tb.extend(all().map(|&k| b[order[k as usize] as usize]));
-    for ((&k, &va), &vb) in all().zip(ta.iter()).zip(tb.iter()) {
-        a[k as usize] = va;
-        b[k as usize] = vb;
-    }
-}
-
-/// [`sparse_two`] of one array.
-fn sparse_one<A: Copy>(a: &mut [A], ta: &mut Vec<A>, order: &[u32], moved: (&[u32], &[u32])) {
+/// `a[k] ← a[order[k]]` for the positions `k` of `moved` (those where
+/// `order[k] ≠ k`), in place through the scratch `ta`: every old value
+/// read before any is stored.
+fn sparse<A: Copy>(a: &mut [A], ta: &mut Vec<A>, order: &[u32], moved: (&[u32], &[u32])) {
     let all = || moved.0.iter().chain(moved.1);
     ta.clear();
     ta.extend(all().map(|&k| a[order[k as usize] as usize]));
