@@ -93,6 +93,21 @@ pub fn band_momentum(a: usize, b: usize, rows: usize) -> std::ops::Range<usize> 
     lo..hi
 }
 
+/// The rows whose momentum terms are all in once the momentum call of row
+/// `r` is done (of `rows` cell rows): a row gets the calls `q − 1` and
+/// `q`, an even row its own first, an odd row the one below first; so the
+/// odd call `r` completes rows `r` and `r + 1`, and call 0 row 0. `None`
+/// for the other calls.
+pub fn completes(r: usize, rows: usize) -> Option<std::ops::Range<usize>> {
+    if r == 0 {
+        Some(0..rows.min(1))
+    } else if !r.is_multiple_of(2) {
+        Some(r..(r + 2).min(rows))
+    } else {
+        None
+    }
+}
+
 /// The operations of band `[a, b)` of `rows` cell rows, in order, that can
 /// run before the seams (`a` even; a seam below where `a > 0`, above where
 /// `b < rows`, at an even `b`).
@@ -297,6 +312,27 @@ mod tests {
                     q + 1
                 );
             }
+        }
+        // each row is completed once (its particles kicked there), after
+        // every call that reads or writes its velocities or accelerations
+        for q in 0..rows {
+            let by: Vec<usize> = (0..rows)
+                .filter(|&r| completes(r, rows).is_some_and(|c| c.contains(&q)))
+                .collect();
+            prop_assert_eq!(by.len(), 1, "row {} completed by {:?}", q, by);
+            let done = at(Op::Momentum(by[0]));
+            for r in [q.wrapping_sub(1), q] {
+                if r < rows {
+                    for op in [Op::Continuity(r), Op::Momentum(r)] {
+                        prop_assert!(at(op) <= done, "row {} completed before {:?}", q, op);
+                    }
+                }
+            }
+            prop_assert!(
+                at(Op::Update(q)) < done,
+                "row {} completed before its update",
+                q
+            );
         }
         // a seam touches only rows seam_rows(b), apart from other seams
         for w in bounds[1..bounds.len() - 1].windows(2) {

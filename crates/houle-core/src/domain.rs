@@ -238,6 +238,15 @@ impl Domain {
     /// than `range` from the walls.
     #[inline]
     pub fn contact(&self, x: Vec2, range: Real) -> Vec2 {
+        // nearly every particle: at least `range` from every walled plane
+        // (one test without branches; NaN fails it)
+        let walled_x = !self.periodic_x;
+        let far = (!walled_x | ((x.x - self.min.x >= range) & (self.max.x - x.x >= range)))
+            & (x.y - self.min.y >= range)
+            & (!self.closed_top | (self.max.y - x.y >= range));
+        if far {
+            return Vec2::ZERO;
+        }
         let sides = [
             (Side::Left, x.x - self.min.x, x.y, Vec2::X, !self.periodic_x),
             (

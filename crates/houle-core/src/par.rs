@@ -404,6 +404,36 @@ where
     }
 }
 
+/// `(p, q) = f(s, a_c, b_c)` for the chunks `c` of `size` elements of two
+/// arrays of equal length (`s` the first index of the chunk), one task per
+/// chunk; returns the maxima of the `p` and of the `q` (0 when empty):
+/// deterministic, as [`max_of`].
+#[inline]
+pub fn chunks2_max<A, B, F>(a: &mut [A], b: &mut [B], size: usize, f: F) -> (f64, f64)
+where
+    A: Send,
+    B: Send,
+    F: Fn(usize, &mut [A], &mut [B]) -> (f64, f64) + Sync + Send,
+{
+    assert!(a.len() == b.len());
+    let max2 = |(p, q): (f64, f64), (r, s): (f64, f64)| (p.max(r), q.max(s));
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        a.par_chunks_mut(size)
+            .zip(b.par_chunks_mut(size))
+            .enumerate()
+            .map(|(c, (x, y))| f(c * size, x, y))
+            .reduce(|| (0.0, 0.0), max2)
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        let it = a.chunks_mut(size).zip(b.chunks_mut(size)).enumerate();
+        it.map(|(c, (x, y))| f(c * size, x, y))
+            .fold((0.0, 0.0), max2)
+    }
+}
+
 /// The wrapping sum of `f(c)` over `0..n`: a sum of integers, the same in
 /// any order, so deterministic in parallel too.
 #[inline]

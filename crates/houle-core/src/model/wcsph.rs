@@ -443,14 +443,15 @@ impl Wcsph {
     /// Some(k)`, then `v += k·a`. Returns the largest |v| (after the kick)
     /// and |a|. With the pairs once, the walls' part, the kick and the
     /// maxima are one loop: the walls' part reads no other particle's
-    /// velocity.
+    /// velocity. `finished`: the fused sweep did all of it for the
+    /// particles with no wall within reach (their maxima).
     fn momentum_kick(
         &self,
         s: &mut State,
         t: Real,
         inv_rho: &[Real],
         kick: Option<Real>,
-        fluid_done: bool,
+        finished: Option<sweep::Maxima>,
     ) -> (Real, Real) {
         let c = self.coeffs(s, t);
         let body = s.forcing.total(t);
@@ -485,7 +486,7 @@ impl Wcsph {
         };
         {
             let all = PassCtx { v: &v, ..walls };
-            if fluid_done {
+            if finished.is_some() {
                 // the fluid pairs' part is in `a` already (the fused sweep)
             } else if pairs {
                 pairs_rows(grid, &mut a, |r, nb, fc, out| {
@@ -497,23 +498,45 @@ impl Wcsph {
                 });
             }
         }
-        let maxima = par::for_each2_max(&mut a, &mut v, |i, a, v| {
-            if pairs {
-                // (a particle with no wall within reach: body force and
-                // contact plus its fluid part, as momentum_at adds them)
-                *a = if self.near_walls[i] {
-                    NeighborList::with(|nb| momentum_at(&walls, nb, i, *v, *a, true))
-                } else {
-                    walls.body_at(walls.x[i]) + *a
-                };
-            }
-            if let Some(k) = kick {
-                *v += *a * k;
-            }
-            // squared: the root of the largest is the largest root (the
-            // square root is rounded correctly, so it keeps the order)
-            (v.length_squared(), a.length_squared())
-        });
+        let maxima = if let Some(done) = finished {
+            // the sweep did all but the particles near a wall: those alone
+            // here, a run of cells at a time
+            let near = &self.near_walls;
+            let m = par::chunks2_max(&mut a, &mut v, par::UNEVEN_MAX, |s, a, v| {
+                let mut m: (Real, Real) = (0.0, 0.0);
+                for (k, (a, v)) in a.iter_mut().zip(v.iter_mut()).enumerate() {
+                    if !near[s + k] {
+                        continue;
+                    }
+                    let i = s + k;
+                    *a = NeighborList::with(|nb| momentum_at(&walls, nb, i, *v, *a, true));
+                    if let Some(k) = kick {
+                        *v += *a * k;
+                    }
+                    m = (m.0.max(v.length_squared()), m.1.max(a.length_squared()));
+                }
+                m
+            });
+            (m.0.max(done.v2), m.1.max(done.a2))
+        } else {
+            par::for_each2_max(&mut a, &mut v, |i, a, v| {
+                if pairs {
+                    // (a particle with no wall within reach: body force and
+                    // contact plus its fluid part, as momentum_at adds them)
+                    *a = if self.near_walls[i] {
+                        NeighborList::with(|nb| momentum_at(&walls, nb, i, *v, *a, true))
+                    } else {
+                        walls.body_at(walls.x[i]) + *a
+                    };
+                }
+                if let Some(k) = kick {
+                    *v += *a * k;
+                }
+                // squared: the root of the largest is the largest root (the
+                // square root is rounded correctly, so it keeps the order)
+                (v.length_squared(), a.length_squared())
+            })
+        };
         (fluid.a, fluid.v) = (a, v);
         (maxima.0.sqrt(), maxima.1.sqrt())
     }
@@ -547,6 +570,8 @@ impl Wcsph {
         if self.pairs_once && s.grid.forward_ready() {
             s.grid.may_find_sorted(&s.bgrid, &mut self.near_walls);
         }
+        // (the fused sweep kicks the particles away from the walls itself)
+        let mut finished = None;
         let fused = self.pairs_once
             && match self.sweep_bands {
                 None => sweep::worth_it(s),
@@ -556,7 +581,8 @@ impl Wcsph {
             // continuity, density update and the momentum pairs in one sweep
             let mut bal = std::mem::take(&mut self.balance);
             bal.want = self.sweep_bands.unwrap_or(par::threads());
-            let (tc, tm) = self.sweep(s, t, dt, rho_min, &mut inv_rho, &mut bal);
+            let ((tc, tm), mx) = self.sweep(s, t, (dt, kick), rho_min, &mut inv_rho, &mut bal);
+            finished = Some(mx);
             self.balance = bal;
             lap.lap_split(
                 &mut s.timers.density,
@@ -570,7 +596,7 @@ impl Wcsph {
             self.wall_pass(s, t);
             lap.lap(&mut s.timers.density);
         }
-        let maxima = self.momentum_kick(s, t, &inv_rho, kick, fused);
+        let maxima = self.momentum_kick(s, t, &inv_rho, kick, finished);
         self.inv_rho = inv_rho;
         lap.lap(&mut s.timers.forces);
         maxima
@@ -846,7 +872,7 @@ simd::multiversion! {
     /// here over all neighbours.
     fn continuity_at(ctx: &PassCtx<'_>, nb: &mut NeighborList, i: usize, fluid: Real, pairs: bool) -> Real {
         let PassCtx { c, x: fx, v: fv, b, .. } = ctx;
-        let (xi, vi) = (fx[i], fv[i]);
+        let (xi, vi) = (fx[i], fv[i - ctx.base]);
         // dρ_i/dt = Σ_j m_j v_ij·∇W_ij
         //         + δ h c0 Σ_j 2(ρ_i − ρ_j − ρ^H_ij)(x_ij·∇W_ij)/r² m_j/ρ_j
         let drho = if pairs {

@@ -145,9 +145,11 @@ pub(super) fn applies(s: &State) -> bool {
 }
 
 /// The arrays a band or a seam writes: the particles of its rows, from
-/// particle `base`.
+/// particle `base` (the velocities too: a row's particles are kicked once
+/// its accelerations are complete, [`Shared::finish`]).
 struct Rows<'a> {
     base: usize,
+    v: &'a mut [Vec2],
     drho: &'a mut [Real],
     rho: &'a mut [Real],
     p: &'a mut [Real],
@@ -160,6 +162,7 @@ impl<'a> Rows<'a> {
     fn reborrow(&mut self) -> Rows<'_> {
         Rows {
             base: self.base,
+            v: &mut *self.v,
             drho: &mut *self.drho,
             rho: &mut *self.rho,
             p: &mut *self.p,
@@ -171,6 +174,7 @@ impl<'a> Rows<'a> {
     /// Split at particle `at` (global index).
     fn split(self, at: usize) -> (Rows<'a>, Rows<'a>) {
         let k = at - self.base;
+        let (v0, v1) = self.v.split_at_mut(k);
         let (d0, d1) = self.drho.split_at_mut(k);
         let (r0, r1) = self.rho.split_at_mut(k);
         let (p0, p1) = self.p.split_at_mut(k);
@@ -179,6 +183,7 @@ impl<'a> Rows<'a> {
         (
             Rows {
                 base: self.base,
+                v: v0,
                 drho: d0,
                 rho: r0,
                 p: p0,
@@ -187,6 +192,7 @@ impl<'a> Rows<'a> {
             },
             Rows {
                 base: at,
+                v: v1,
                 drho: d1,
                 rho: r1,
                 p: p1,
@@ -199,11 +205,14 @@ impl<'a> Rows<'a> {
 
 /// What every band reads.
 struct Shared<'a> {
-    /// The walls' part of the continuity pass (no fluid density).
+    /// The walls' part of the continuity pass (no fluid density; the
+    /// velocities come from the band's [`Rows`]).
     walls: PassCtx<'a>,
-    /// The coefficients and arrays of the passes (the fluid density,
-    /// pressure and 1/ρ come from the band's [`Rows`]).
+    /// The coefficients and arrays of the passes (the fluid velocity,
+    /// density, pressure and 1/ρ come from the band's [`Rows`]).
     all: PassCtx<'a>,
+    /// The kick `v += kick·a` of [`Wcsph::momentum_kick`].
+    kick: Option<Real>,
     near_walls: &'a [bool],
     material: &'a crate::world::Material,
     dt: Real,
@@ -214,8 +223,17 @@ struct Shared<'a> {
 impl Shared<'_> {
     /// Run `op` on `w` (the rows `op` touches lie in it); `keep`: whether
     /// a continuity call keeps its lists (its momentum call takes them).
-    /// Returns the seconds spent, and whether on the density side.
-    fn run(&self, op: Op, w: &mut Rows<'_>, keep: bool, cached: bool) -> (f64, bool) {
+    /// The rows a momentum call completes are finished ([`Shared::finish`],
+    /// their largest |v|², |a|² into `mx`). Returns the seconds spent, and
+    /// whether on the density side.
+    fn run(
+        &self,
+        op: Op,
+        w: &mut Rows<'_>,
+        keep: bool,
+        cached: bool,
+        mx: &mut Maxima,
+    ) -> (f64, bool) {
         let t0 = Instant::now();
         let grid = self.all.grid;
         let window = |r: usize| {
@@ -232,7 +250,7 @@ impl Shared<'_> {
                 let (s, e) = window(r);
                 let ctx = PassCtx {
                     base,
-                    v: &self.all.v[base..base + n],
+                    v: w.v,
                     rho: w.rho,
                     p: &[],
                     m: &self.all.m[base..base + n],
@@ -261,14 +279,18 @@ impl Shared<'_> {
             }
             Op::Update(q) => {
                 let (s, e) = (grid.row_start(q) - base, grid.row_start(q + 1) - base);
+                let walls = PassCtx {
+                    base,
+                    v: w.v,
+                    ..self.walls
+                };
                 for k in s..e {
                     // (a particle with no wall within reach keeps its
                     // fluid part)
                     let i = base + k;
                     if self.near_walls[i] {
                         let d = w.drho[k];
-                        w.drho[k] =
-                            NeighborList::with(|nb| continuity_at(&self.walls, nb, i, d, true));
+                        w.drho[k] = NeighborList::with(|nb| continuity_at(&walls, nb, i, d, true));
                     }
                 }
                 update_density(
@@ -285,7 +307,7 @@ impl Shared<'_> {
                 let (s, e) = window(r);
                 let ctx = PassCtx {
                     base,
-                    v: &self.all.v[base..base + n],
+                    v: w.v,
                     rho: w.rho,
                     p: w.p,
                     m: &self.all.m[base..base + n],
@@ -306,14 +328,44 @@ impl Shared<'_> {
                         ForwardCell::with(|fc| momentum_row(&ctx, nb, fc, r, out));
                     }
                 });
+                if let Some(rows) = bands::completes(r, self.rows) {
+                    self.finish(rows, w, mx);
+                }
             }
         }
         (t0.elapsed().as_secs_f64(), density)
     }
 
+    /// The rows `rows`, whose fluid pairs' accelerations are complete: the
+    /// per-particle end of [`Wcsph::momentum_kick`] for each particle with
+    /// no wall within reach (the body force and the walls' contact added,
+    /// the kick, the largest |v|² and |a|² into `mx`), while its rows are
+    /// still in cache; those near a wall wait for the wall pass.
+    fn finish(&self, rows: std::ops::Range<usize>, w: &mut Rows<'_>, mx: &mut Maxima) {
+        let grid = self.all.grid;
+        let (s, e) = (
+            grid.row_start(rows.start) - w.base,
+            grid.row_start(rows.end) - w.base,
+        );
+        let (x, near) = (&self.all.x[w.base..], &self.near_walls[w.base..]);
+        let (a, v) = (&mut w.a[s..e], &mut w.v[s..e]);
+        let mut m = *mx;
+        for (k, (a, v)) in a.iter_mut().zip(v.iter_mut()).enumerate() {
+            if near[s + k] {
+                continue;
+            }
+            *a = self.all.body_at(x[s + k]) + *a;
+            if let Some(kick) = self.kick {
+                *v += *a * kick;
+            }
+            m.add(v.length_squared(), a.length_squared());
+        }
+        *mx = m;
+    }
+
     /// Band `[a, b)`: its operations, the lists of the rows whose
     /// momentum call it runs kept. Returns the density and force seconds.
-    fn band(&self, a: usize, b: usize, w: &mut Rows<'_>) -> (f64, f64) {
+    fn band(&self, a: usize, b: usize, w: &mut Rows<'_>, mx: &mut Maxima) -> (f64, f64) {
         let rows = self.rows;
         // the momentum calls that wait for the seams
         let kept = bands::band_momentum(a, b, rows);
@@ -325,7 +377,7 @@ impl Shared<'_> {
                 Op::Momentum(r) => (false, in_band(r)),
                 Op::Update(_) => (false, false),
             };
-            let (dt, density) = self.run(op, w, keep, cached);
+            let (dt, density) = self.run(op, w, keep, cached, mx);
             if density {
                 t.0 += dt;
             } else {
@@ -337,11 +389,17 @@ impl Shared<'_> {
 
     /// The bands between `bounds[0]` and `bounds[last]` (the rows of `w`),
     /// in parallel; each band's wall time into `times`.
-    fn bands(&self, bounds: &[usize], times: &mut [f64], w: Rows<'_>) -> (f64, f64) {
+    fn bands(
+        &self,
+        bounds: &[usize],
+        times: &mut [f64],
+        w: Rows<'_>,
+        mx: &mut Maxima,
+    ) -> (f64, f64) {
         if bounds.len() == 2 {
             let mut w = w;
             let t0 = Instant::now();
-            let r = self.band(bounds[0], bounds[1], &mut w);
+            let r = self.band(bounds[0], bounds[1], &mut w, mx);
             times[0] = t0.elapsed().as_secs_f64();
             return r;
         }
@@ -349,15 +407,18 @@ impl Shared<'_> {
         let (lo, hi) = w.split(self.all.grid.row_start(bounds[mid]));
         let (t_lo, t_hi) = times.split_at_mut(mid);
         let (mut x, mut y) = ((0.0, 0.0), (0.0, 0.0));
+        let (mut mx_lo, mut mx_hi) = (Maxima::default(), Maxima::default());
         par::join(
-            || x = self.bands(&bounds[..=mid], t_lo, lo),
-            || y = self.bands(&bounds[mid..], t_hi, hi),
+            || x = self.bands(&bounds[..=mid], t_lo, lo, &mut mx_lo),
+            || y = self.bands(&bounds[mid..], t_hi, hi, &mut mx_hi),
         );
+        mx.merge(mx_lo);
+        mx.merge(mx_hi);
         (x.0 + y.0, x.1 + y.1)
     }
 
     /// The seams at `seams` (the rows of `w` hold their rows), in parallel.
-    fn seams(&self, seams: &[usize], w: Rows<'_>) -> (f64, f64) {
+    fn seams(&self, seams: &[usize], w: Rows<'_>, mx: &mut Maxima) -> (f64, f64) {
         let grid = self.all.grid;
         match seams.len() {
             0 => (0.0, 0.0),
@@ -376,34 +437,40 @@ impl Shared<'_> {
                     }
                 };
                 for op in seam.head {
-                    add(&mut t, self.run(op, &mut w, false, false));
+                    add(&mut t, self.run(op, &mut w, false, false, mx));
                 }
                 // the two chains (rows below b, rows from b) at once
                 let (mut lo, mut hi) = w.reborrow().split(grid.row_start(b));
                 let (mut x, mut y) = ((0.0, 0.0), (0.0, 0.0));
+                let (mut mx_lo, mut mx_hi) = (Maxima::default(), Maxima::default());
                 par::join(
                     || {
-                        seam.below
-                            .iter()
-                            .for_each(|&op| add(&mut x, self.run(op, &mut lo, false, false)))
+                        for &op in &seam.below {
+                            add(&mut x, self.run(op, &mut lo, false, false, &mut mx_lo));
+                        }
                     },
                     || {
-                        seam.above
-                            .iter()
-                            .for_each(|&op| add(&mut y, self.run(op, &mut hi, false, false)))
+                        for &op in &seam.above {
+                            add(&mut y, self.run(op, &mut hi, false, false, &mut mx_hi));
+                        }
                     },
                 );
-                add(&mut t, self.run(seam.last, &mut w, false, false));
+                mx.merge(mx_lo);
+                mx.merge(mx_hi);
+                add(&mut t, self.run(seam.last, &mut w, false, false, mx));
                 (t.0 + x.0 + y.0, t.1 + x.1 + y.1)
             }
             k => {
                 let mid = k / 2;
                 let (lo, hi) = w.split(grid.row_start(bands::seam_rows(seams[mid]).0));
                 let (mut x, mut y) = ((0.0, 0.0), (0.0, 0.0));
+                let (mut mx_lo, mut mx_hi) = (Maxima::default(), Maxima::default());
                 par::join(
-                    || x = self.seams(&seams[..mid], lo),
-                    || y = self.seams(&seams[mid..], hi),
+                    || x = self.seams(&seams[..mid], lo, &mut mx_lo),
+                    || y = self.seams(&seams[mid..], hi, &mut mx_hi),
                 );
+                mx.merge(mx_lo);
+                mx.merge(mx_hi);
                 (x.0 + y.0, x.1 + y.1)
             }
         }
@@ -438,18 +505,23 @@ simd::multiversion! {
 impl Wcsph {
     /// The fused sweep: `fluid.drho` (fluid and walls), `fluid.rho`,
     /// `fluid.p`, `inv_rho` updated as [`Wcsph::continuity_update`] does,
-    /// and the fluid pairs' accelerations in `fluid.a`. Returns the seconds
-    /// spent on the density side and on the momentum side (summed over
-    /// the threads), to share the pass's time between the two stages.
+    /// and the fluid pairs' accelerations in `fluid.a`; for the particles
+    /// with no wall within reach, also the rest of
+    /// [`Wcsph::momentum_kick`] (the body force and contact, the kick
+    /// `v += kick·a`). Returns the seconds spent on the density side and
+    /// on the momentum side (summed over the threads), to share the pass's
+    /// time between the two stages, and the largest |v|² and |a|² of the
+    /// particles it finished.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn sweep(
         &self,
         s: &mut State,
         t: Real,
-        dt: Real,
+        (dt, kick): (Real, Option<Real>),
         rho_min: Real,
         inv_rho: &mut [Real],
         bal: &mut Balance,
-    ) -> (f64, f64) {
+    ) -> ((f64, f64), Maxima) {
         let grad_rho = &self.grad_rho;
         let c = self.coeffs(s, t);
         let body = s.forcing.total(t);
@@ -462,9 +534,10 @@ impl Wcsph {
             material,
             ..
         } = s;
+        // (the velocities from the bands' rows: they kick them)
         let walls = PassCtx::continuity_walls(
             c,
-            (&fluid.x, &fluid.v, &fluid.m),
+            (&fluid.x, &[], &fluid.m),
             boundary,
             (grid, bgrid),
             domain,
@@ -479,6 +552,7 @@ impl Wcsph {
         let sh = Shared {
             walls,
             all,
+            kick,
             near_walls: &self.near_walls,
             material,
             dt,
@@ -487,6 +561,7 @@ impl Wcsph {
         };
         let w = Rows {
             base: 0,
+            v: &mut fluid.v,
             drho: &mut fluid.drho,
             rho: &mut fluid.rho,
             p: &mut fluid.p,
@@ -496,6 +571,7 @@ impl Wcsph {
         // (reborrowed twice: the bands, then the seams)
         let Rows {
             base,
+            v,
             drho,
             rho,
             p,
@@ -504,24 +580,54 @@ impl Wcsph {
         } = w;
         let first = Rows {
             base,
+            v: &mut *v,
             drho: &mut *drho,
             rho: &mut *rho,
             p: &mut *p,
             inv_rho: &mut *inv_rho,
             a: &mut *a,
         };
-        let tb = sh.bands(&bal.bounds, &mut bal.times, first);
+        let mut mx = Maxima::default();
+        let tb = sh.bands(&bal.bounds, &mut bal.times, first, &mut mx);
         let second = Rows {
             base,
+            v,
             drho,
             rho,
             p,
             inv_rho,
             a,
         };
-        let ts = sh.seams(&bal.bounds[1..bal.bounds.len() - 1], second);
+        let ts = sh.seams(&bal.bounds[1..bal.bounds.len() - 1], second, &mut mx);
         bal.learn(grid);
-        (tb.0 + ts.0, tb.1 + ts.1)
+        ((tb.0 + ts.0, tb.1 + ts.1), mx)
+    }
+}
+
+/// The largest |v|² and |a|² of the particles a sweep finished (0 for
+/// none). A maximum is the same in any order, so the same whatever the
+/// bands.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Maxima {
+    pub(super) v2: f64,
+    pub(super) a2: f64,
+}
+
+impl Maxima {
+    #[inline]
+    fn add(&mut self, v2: f64, a2: f64) {
+        // the maxima of `par::for_each2_max`'s reduction (`f64::max`, which
+        // drops a NaN; so do these comparisons), in one instruction each
+        if v2 > self.v2 {
+            self.v2 = v2;
+        }
+        if a2 > self.a2 {
+            self.a2 = a2;
+        }
+    }
+
+    fn merge(&mut self, o: Maxima) {
+        self.add(o.v2, o.a2);
     }
 }
 
