@@ -230,6 +230,19 @@ impl Domain {
         if hit { Placed::Clamped } else { Placed::Kept }
     }
 
+    /// Where [`Domain::contact`] with `range` is zero without looking at
+    /// the sides one by one.
+    #[inline]
+    pub fn far_box(&self, range: Real) -> crate::simd::FarBox {
+        crate::simd::FarBox {
+            min: self.min,
+            max: self.max,
+            range,
+            free_x: self.periodic_x,
+            open_top: !self.closed_top,
+        }
+    }
+
     /// Contact repulsion of the tank walls at `x`, per unit of strength:
     /// `Σ n·(1 − d/range)²` over the walled sides whose plane is closer than
     /// `range` (d the distance from the plane into the fluid, negative past
@@ -239,12 +252,7 @@ impl Domain {
     #[inline]
     pub fn contact(&self, x: Vec2, range: Real) -> Vec2 {
         // nearly every particle: at least `range` from every walled plane
-        // (one test without branches; NaN fails it)
-        let walled_x = !self.periodic_x;
-        let far = (!walled_x | ((x.x - self.min.x >= range) & (self.max.x - x.x >= range)))
-            & (x.y - self.min.y >= range)
-            & (!self.closed_top | (self.max.y - x.y >= range));
-        if far {
+        if self.far_box(range).far(x) {
             return Vec2::ZERO;
         }
         let sides = [

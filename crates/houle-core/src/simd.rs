@@ -244,6 +244,108 @@ fn split_points_scalar(
     n + (e - s)
 }
 
+/// Where the tank walls' contact repulsion (`Domain::contact`) is zero
+/// for certain: at least `range` from each walled plane of the box
+/// `min..max` (the side planes are walled unless `free_x`, the top unless
+/// `open_top`).
+#[derive(Clone, Copy, Debug)]
+pub struct FarBox {
+    /// Lower corner of the tank (m).
+    pub min: Vec2,
+    /// Upper corner (m).
+    pub max: Vec2,
+    /// The contact's range (m).
+    pub range: Real,
+    /// No side walls (periodic in x).
+    pub free_x: bool,
+    /// No lid.
+    pub open_top: bool,
+}
+
+impl FarBox {
+    /// Whether `x` is at least `range` from every walled plane (one test
+    /// without branches; NaN fails it).
+    #[inline]
+    pub fn far(&self, x: Vec2) -> bool {
+        let r = self.range;
+        (self.free_x | ((x.x - self.min.x >= r) & (self.max.x - x.x >= r)))
+            & (x.y - self.min.y >= r)
+            & (self.open_top | (self.max.y - x.y >= r))
+    }
+}
+
+/// The particles' per-unit-mass force and kick of [`finish_kick`].
+#[derive(Clone, Copy, Debug)]
+pub struct KickEnd {
+    /// The force where [`FarBox::far`] holds (the body force, the contact
+    /// being zero there).
+    pub body: Vec2,
+    /// Where the walls' contact is zero for certain.
+    pub far: FarBox,
+    /// `v += kick·a` when `Some`.
+    pub kick: Option<Real>,
+}
+
+/// For each `k` with `!near[k]`: `a[k] = f + a[k]`, where `f` is `e.body`
+/// where `e.far.far(x[k])` and `force(x[k])` elsewhere; then, with `e.kick
+/// = Some(h)`, `v[k] += a[k]·h`. Returns the largest |v[k]|² and |a[k]|²
+/// over those `k` (as `f64::max` from 0: a NaN is dropped). The same
+/// operations on every path (AVX2: two particles a vector).
+///
+/// Panics unless the slices have the same length.
+#[inline]
+pub fn finish_kick(
+    (x, near): (&[Vec2], &[bool]),
+    a: &mut [Vec2],
+    v: &mut [Vec2],
+    e: &KickEnd,
+    force: impl Fn(Vec2) -> Vec2,
+) -> (Real, Real) {
+    assert!(x.len() == a.len() && a.len() == v.len() && v.len() == near.len());
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx2() || (avx512() && std::arch::is_x86_feature_detected!("avx2")) {
+            // SAFETY: AVX2 is present (checked just above); the lengths
+            // were asserted.
+            return unsafe { x86::finish_kick_avx2((x, near), a, v, e, &force) };
+        }
+    }
+    let mut m = (0.0, 0.0);
+    for k in 0..x.len() {
+        finish_one(k, (x, near), a, v, e, &force, &mut m);
+    }
+    m
+}
+
+/// Particle `k` of [`finish_kick`] on the portable path (and the AVX2
+/// path's particles one at a time).
+#[inline(always)]
+fn finish_one(
+    k: usize,
+    (x, near): (&[Vec2], &[bool]),
+    a: &mut [Vec2],
+    v: &mut [Vec2],
+    e: &KickEnd,
+    force: &impl Fn(Vec2) -> Vec2,
+    m: &mut (Real, Real),
+) {
+    if near[k] {
+        return;
+    }
+    let f = if e.far.far(x[k]) { e.body } else { force(x[k]) };
+    a[k] = f + a[k];
+    if let Some(h) = e.kick {
+        v[k] += a[k] * h;
+    }
+    let (v2, a2) = (v[k].length_squared(), a[k].length_squared());
+    if v2 > m.0 {
+        m.0 = v2;
+    }
+    if a2 > m.1 {
+        m.1 = a2;
+    }
+}
+
 /// The grid of [`cells_of`]: origin, inverse cell sizes and cell counts
 /// (a grid not periodic).
 #[derive(Clone, Copy, Debug)]
@@ -2820,6 +2922,95 @@ mod x86 {
         k
     }
 
+    /// [`finish_kick`](super::finish_kick) with AVX2: two particles a
+    /// vector where both are away from the walls (not `near`, and
+    /// [`FarBox::far`] as the portable test computes it, the same
+    /// subtractions and comparisons), else one at a time as the portable
+    /// path.
+    ///
+    /// # Safety
+    /// AVX2; the four slices of the same length.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn finish_kick_avx2(
+        (x, near): (&[Vec2], &[bool]),
+        a: &mut [Vec2],
+        v: &mut [Vec2],
+        e: &KickEnd,
+        force: &impl Fn(Vec2) -> Vec2,
+    ) -> (Real, Real) {
+        let n = x.len();
+        let fb = e.far;
+        let lo = _mm256_setr_pd(fb.min.x, fb.min.y, fb.min.x, fb.min.y);
+        let hi = _mm256_setr_pd(fb.max.x, fb.max.y, fb.max.x, fb.max.y);
+        let r = _mm256_set1_pd(fb.range);
+        // the planes without a wall pass the test whatever the distance
+        let all = f64::from_bits(u64::MAX);
+        let (fx, ft) = (
+            if fb.free_x { all } else { 0.0 },
+            if fb.open_top { all } else { 0.0 },
+        );
+        let free_lo = _mm256_setr_pd(fx, 0.0, fx, 0.0);
+        let free_hi = _mm256_setr_pd(fx, ft, fx, ft);
+        let body = _mm256_setr_pd(e.body.x, e.body.y, e.body.x, e.body.y);
+        let h = _mm256_set1_pd(e.kick.unwrap_or(0.0));
+        let (xp, ap, vp) = (
+            x.as_ptr() as *const f64,
+            a.as_mut_ptr() as *mut f64,
+            v.as_mut_ptr() as *mut f64,
+        );
+        let mut mv = _mm256_setzero_pd();
+        let mut m = (0.0, 0.0);
+        let mut k = 0;
+        while k + 2 <= n {
+            // SAFETY: k + 2 <= n: the loads and stores read and write
+            // particles k and k + 1 (4 f64) of each slice.
+            unsafe {
+                let p = _mm256_loadu_pd(xp.add(2 * k));
+                // [x0 − min.x, y0 − min.y, …] ≥ r and [max.x − x0, …] ≥ r
+                let c_lo = _mm256_or_pd(
+                    _mm256_cmp_pd::<_CMP_GE_OQ>(_mm256_sub_pd(p, lo), r),
+                    free_lo,
+                );
+                let c_hi = _mm256_or_pd(
+                    _mm256_cmp_pd::<_CMP_GE_OQ>(_mm256_sub_pd(hi, p), r),
+                    free_hi,
+                );
+                let far = _mm256_movemask_pd(_mm256_and_pd(c_lo, c_hi));
+                if far == 0b1111 && !near[k] && !near[k + 1] {
+                    let av = _mm256_add_pd(body, _mm256_loadu_pd(ap.add(2 * k)));
+                    _mm256_storeu_pd(ap.add(2 * k), av);
+                    let mut vv = _mm256_loadu_pd(vp.add(2 * k));
+                    if e.kick.is_some() {
+                        vv = _mm256_add_pd(vv, _mm256_mul_pd(av, h));
+                        _mm256_storeu_pd(vp.add(2 * k), vv);
+                    }
+                    // [x² + y² of v0, of a0, of v1, of a1]
+                    let sq = _mm256_hadd_pd(_mm256_mul_pd(vv, vv), _mm256_mul_pd(av, av));
+                    // (the new value where it is larger, else the old: a
+                    // NaN is dropped, as the portable comparisons do)
+                    mv = _mm256_max_pd(sq, mv);
+                } else {
+                    finish_one(k, (x, near), a, v, e, force, &mut m);
+                    finish_one(k + 1, (x, near), a, v, e, force, &mut m);
+                }
+            }
+            k += 2;
+        }
+        if k < n {
+            finish_one(k, (x, near), a, v, e, force, &mut m);
+        }
+        let mut lanes = [0.0; 4];
+        // SAFETY: 4 f64 stored into 4.
+        unsafe { _mm256_storeu_pd(lanes.as_mut_ptr(), mv) };
+        for (l, &q) in lanes.iter().enumerate() {
+            let slot = if l % 2 == 0 { &mut m.0 } else { &mut m.1 };
+            if q > *slot {
+                *slot = q;
+            }
+        }
+        m
+    }
+
     /// For each mask of 4 lanes, the 32-bit elements of its f64 lanes
     /// moved to the front (`_mm256_permutevar8x32_epi32` indices).
     static COMPRESS_D: [[i32; 8]; 16] = compress_table(2);
@@ -3739,6 +3930,52 @@ mod tests {
                 cells_of(g, &x, &mut a);
                 set_enabled(true);
                 prop_assert_eq!(&a, &b, "{:?}", isa);
+            }
+        }
+    }
+
+    proptest! {
+        /// The dispatched paths of `finish_kick` give the portable path's
+        /// accelerations, velocities and maxima bit for bit: particles in
+        /// and out of the far box, near a wall or not, walled sides or
+        /// not, with and without a kick, some NaN.
+        #[test]
+        fn finish_kick_matches_portable(
+            parts in prop::collection::vec(
+                ((-0.2f64..1.2, -0.2f64..1.2), (-9.0f64..9.0, -9.0f64..9.0), (-3.0f64..3.0, -3.0f64..3.0), any::<bool>(), 0u8..20),
+                0..40,
+            ),
+            free_x in any::<bool>(),
+            open_top in any::<bool>(),
+            kick in prop::option::of(1e-4f64..1e-2),
+        ) {
+            let x: Vec<Vec2> = parts.iter().map(|p| Vec2::new(p.0.0, p.0.1)).collect();
+            // (1 in 20 accelerations NaN)
+            let a0: Vec<Vec2> = parts
+                .iter()
+                .map(|p| if p.4 == 0 { Vec2::NAN } else { Vec2::new(p.1.0, p.1.1) })
+                .collect();
+            let v0: Vec<Vec2> = parts.iter().map(|p| Vec2::new(p.2.0, p.2.1)).collect();
+            let near: Vec<bool> = parts.iter().map(|p| p.3).collect();
+            let e = KickEnd {
+                body: Vec2::new(0.0, -9.81),
+                far: FarBox { min: Vec2::ZERO, max: Vec2::ONE, range: 0.1, free_x, open_top },
+                kick,
+            };
+            // (the contact is never the body force alone here, so a
+            // particle taken for far that is not would show)
+            let force = |x: Vec2| e.body + Vec2::new(1.0 + x.x, 2.0 - x.y);
+            let run = |isa: Isa| {
+                let (mut a, mut v) = (a0.clone(), v0.clone());
+                set_widest(isa);
+                let m = finish_kick((&x, &near), &mut a, &mut v, &e, force);
+                set_enabled(true);
+                let bits = |u: &[Vec2]| u.iter().map(|p| (p.x.to_bits(), p.y.to_bits())).collect::<Vec<_>>();
+                (bits(&a), bits(&v), m.0.to_bits(), m.1.to_bits())
+            };
+            let want = run(Isa::Portable);
+            for isa in paths() {
+                prop_assert_eq!(&run(isa), &want, "{:?}", isa);
             }
         }
     }

@@ -347,20 +347,20 @@ impl Shared<'_> {
             grid.row_start(rows.start) - w.base,
             grid.row_start(rows.end) - w.base,
         );
-        let (x, near) = (&self.all.x[w.base..], &self.near_walls[w.base..]);
-        let (a, v) = (&mut w.a[s..e], &mut w.v[s..e]);
-        let mut m = *mx;
-        for (k, (a, v)) in a.iter_mut().zip(v.iter_mut()).enumerate() {
-            if near[s + k] {
-                continue;
-            }
-            *a = self.all.body_at(x[s + k]) + *a;
-            if let Some(kick) = self.kick {
-                *v += *a * kick;
-            }
-            m.add(v.length_squared(), a.length_squared());
-        }
-        *mx = m;
+        let g = w.base + s..w.base + e;
+        let (x, near) = (&self.all.x[g.clone()], &self.near_walls[g]);
+        let all = &self.all;
+        let range = all.c.contact_range;
+        let end = simd::KickEnd {
+            // what `body_at` gives where the contact is zero
+            body: all.body + Vec2::ZERO * all.c.contact_accel,
+            far: all.domain.far_box(range),
+            kick: self.kick,
+        };
+        let (v2, a2) = simd::finish_kick((x, near), &mut w.a[s..e], &mut w.v[s..e], &end, |x| {
+            all.body_at(x)
+        });
+        mx.add(v2, a2);
     }
 
     /// Band `[a, b)`: its operations, the lists of the rows whose
