@@ -23,6 +23,8 @@ use std::time::Instant;
 pub(super) struct RowLists {
     /// The row whose lists the slot holds.
     row: Option<usize>,
+    /// The sweep that kept them ([`SWEEPS`]).
+    sweep: u64,
     /// Particle and entry count of each block, in call order.
     blocks: Vec<(u32, u32)>,
     /// The row's first particle, the base of the quads' offsets (a row's
@@ -36,8 +38,9 @@ pub(super) struct RowLists {
 }
 
 impl RowLists {
-    fn start(&mut self, row: usize, base: usize) {
+    fn start(&mut self, row: usize, base: usize, sweep: u64) {
         self.row = Some(row);
+        self.sweep = sweep;
         self.base = base;
         self.blocks.clear();
         self.used = 0;
@@ -93,6 +96,30 @@ thread_local! {
     /// Each thread's ring of 4 rows' lists (slot `row % 4`: a band holds
     /// at most 4 rows' lists at once, tested in [`crate::bands`]).
     static RING: RefCell<[RowLists; 4]> = RefCell::new(Default::default());
+    /// Each thread's lists of the first two rows of a band above a seam
+    /// (slot `row − band start`), for the seam's chain above.
+    static SEAM: RefCell<[RowLists; 2]> = RefCell::new(Default::default());
+}
+
+/// Sweeps so far in the process: the lists a slot holds are those of
+/// row `r` of this sweep only if the slot says so (a seam's momentum call
+/// may run on another thread than the call that kept its row's lists, or
+/// find a slot of an earlier sweep).
+static SWEEPS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// Where an operation keeps (continuity) or finds (momentum) its row's
+/// lists.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Lists {
+    /// Nowhere: the momentum call sifts the neighbours again.
+    None,
+    /// The thread's ring; a band's momentum call always finds them there.
+    Ring,
+    /// The thread's ring, if they are there (a seam's call below it).
+    TryRing,
+    /// Slot `k` of the thread's [`SEAM`] lists (if they are there, for a
+    /// momentum call).
+    Seam(usize),
 }
 
 /// Kept entries per particle assumed by [`worth_it`]: the forward half of
@@ -105,8 +132,10 @@ const ENTRIES_PER_PARTICLE: usize = 16;
 /// with the blocks' counts and some slack they take up to about twice
 /// that): the step holds 154–189 bytes a particle without them (`houle
 /// bench`: 1M to 10k particles), and must stay within 200 (at 10k on 2
-/// threads it holds 195 with them). The standard dam break then sweeps
-/// from a few thousand particles on 1 or 2 threads.
+/// threads it holds 198 with them, the two seam slots of [`SEAM`]
+/// included: the estimate counts the ring's 4 rows, which a sweep of one
+/// band fills too). The standard dam break then sweeps from a few
+/// thousand particles on 1 or 2 threads.
 const LIST_BYTES_PER_PARTICLE: usize = 8;
 
 /// A thread's kept lists must fit in this many bytes. They are read back
@@ -213,6 +242,8 @@ struct Shared<'a> {
     all: PassCtx<'a>,
     /// The kick `v += kick·a` of [`Wcsph::momentum_kick`].
     kick: Option<Real>,
+    /// This sweep's number ([`SWEEPS`]).
+    sweep: u64,
     near_walls: &'a [bool],
     material: &'a crate::world::Material,
     dt: Real,
@@ -221,19 +252,12 @@ struct Shared<'a> {
 }
 
 impl Shared<'_> {
-    /// Run `op` on `w` (the rows `op` touches lie in it); `keep`: whether
-    /// a continuity call keeps its lists (its momentum call takes them).
+    /// Run `op` on `w` (the rows `op` touches lie in it); `lists`: where a
+    /// continuity call keeps its lists, where a momentum call finds them.
     /// The rows a momentum call completes are finished ([`Shared::finish`],
     /// their largest |v|², |a|² into `mx`). Returns the seconds spent, and
     /// whether on the density side.
-    fn run(
-        &self,
-        op: Op,
-        w: &mut Rows<'_>,
-        keep: bool,
-        cached: bool,
-        mx: &mut Maxima,
-    ) -> (f64, bool) {
+    fn run(&self, op: Op, w: &mut Rows<'_>, lists: Lists, mx: &mut Maxima) -> (f64, bool) {
         let t0 = Instant::now();
         let grid = self.all.grid;
         let window = |r: usize| {
@@ -263,16 +287,19 @@ impl Shared<'_> {
                     ..self.all
                 };
                 let out = &mut w.drho[s..e];
+                let sweep = self.sweep;
                 NeighborList::with(|nb| {
                     ForwardCell::with(|fc| {
-                        if keep {
-                            RING.with(|ring| {
-                                let slot = &mut ring.borrow_mut()[r % 4];
-                                slot.start(r, grid.row_start(r));
-                                continuity_row(&ctx, nb, fc, r, out, Some(slot));
-                            });
-                        } else {
-                            continuity_row(&ctx, nb, fc, r, out, None);
+                        let mut keep = |slot: &mut RowLists| {
+                            slot.start(r, grid.row_start(r), sweep);
+                            continuity_row(&ctx, nb, fc, r, out, Some(slot));
+                        };
+                        match lists {
+                            Lists::Ring | Lists::TryRing => {
+                                RING.with(|ring| keep(&mut ring.borrow_mut()[r % 4]))
+                            }
+                            Lists::Seam(k) => SEAM.with(|seam| keep(&mut seam.borrow_mut()[k])),
+                            Lists::None => continuity_row(&ctx, nb, fc, r, out, None),
                         }
                     })
                 });
@@ -316,16 +343,26 @@ impl Shared<'_> {
                     ..self.all
                 };
                 let out = &mut w.a[s..e];
+                let sweep = self.sweep;
                 NeighborList::with(|nb| {
-                    if cached {
-                        RING.with(|ring| {
-                            let ring = ring.borrow();
-                            let slot = &ring[r % 4];
-                            assert_eq!(slot.row, Some(r), "row {r}'s lists were not kept");
-                            momentum_row_kept(&ctx, nb, slot, r, out);
-                        });
-                    } else {
-                        ForwardCell::with(|fc| momentum_row(&ctx, nb, fc, r, out));
+                    // the kept lists where this sweep's row r's are there,
+                    // else the neighbours sifted again (the same blocks in
+                    // the same order: the same sums either way)
+                    let mut run = |slot: Option<&RowLists>| match slot {
+                        Some(kept) if kept.row == Some(r) && kept.sweep == sweep => {
+                            momentum_row_kept(&ctx, nb, kept, r, out)
+                        }
+                        _ => {
+                            assert!(lists != Lists::Ring, "row {r}'s lists were not kept");
+                            ForwardCell::with(|fc| momentum_row(&ctx, nb, fc, r, out))
+                        }
+                    };
+                    match lists {
+                        Lists::Ring | Lists::TryRing => {
+                            RING.with(|ring| run(Some(&ring.borrow()[r % 4])))
+                        }
+                        Lists::Seam(k) => SEAM.with(|seam| run(Some(&seam.borrow()[k]))),
+                        Lists::None => run(None),
                     }
                 });
                 if let Some(rows) = bands::completes(r, self.rows) {
@@ -372,12 +409,16 @@ impl Shared<'_> {
         let in_band = |r: usize| kept.contains(&r);
         let mut t = (0.0, 0.0);
         bands::band_ops(a, b, rows, |op| {
-            let (keep, cached) = match op {
-                Op::Continuity(r) => (in_band(r), false),
-                Op::Momentum(r) => (false, in_band(r)),
-                Op::Update(_) => (false, false),
+            let lists = match op {
+                // (the ring also keeps the last two rows below a seam, for
+                // its chain below: no later call of the band overwrites
+                // them; the first two above one go to the seam slots)
+                Op::Continuity(r) if in_band(r) || (b < rows && r + 3 >= b) => Lists::Ring,
+                Op::Continuity(r) if a > 0 && r < a + 2 => Lists::Seam(r - a),
+                Op::Momentum(r) if in_band(r) => Lists::Ring,
+                _ => Lists::None,
             };
-            let (dt, density) = self.run(op, w, keep, cached, mx);
+            let (dt, density) = self.run(op, w, lists, mx);
             if density {
                 t.0 += dt;
             } else {
@@ -436,8 +477,16 @@ impl Shared<'_> {
                         t.1 += dt;
                     }
                 };
+                // the head's continuity call keeps the lists of the row
+                // across the seam for the last call, on the same thread,
+                // in its ring (the bands that used it are done; the slot is
+                // not one of the two rows below the seam)
                 for op in seam.head {
-                    add(&mut t, self.run(op, &mut w, false, false, mx));
+                    let lists = match op {
+                        Op::Continuity(_) => Lists::Ring,
+                        _ => Lists::None,
+                    };
+                    add(&mut t, self.run(op, &mut w, lists, mx));
                 }
                 // the two chains (rows below b, rows from b) at once
                 let (mut lo, mut hi) = w.reborrow().split(grid.row_start(b));
@@ -446,18 +495,23 @@ impl Shared<'_> {
                 par::join(
                     || {
                         for &op in &seam.below {
-                            add(&mut x, self.run(op, &mut lo, false, false, &mut mx_lo));
+                            let lists = Lists::TryRing;
+                            add(&mut x, self.run(op, &mut lo, lists, &mut mx_lo));
                         }
                     },
                     || {
                         for &op in &seam.above {
-                            add(&mut y, self.run(op, &mut hi, false, false, &mut mx_hi));
+                            let lists = match op {
+                                Op::Momentum(r) => Lists::Seam(r - b),
+                                _ => Lists::None,
+                            };
+                            add(&mut y, self.run(op, &mut hi, lists, &mut mx_hi));
                         }
                     },
                 );
                 mx.merge(mx_lo);
                 mx.merge(mx_hi);
-                add(&mut t, self.run(seam.last, &mut w, false, false, mx));
+                add(&mut t, self.run(seam.last, &mut w, Lists::TryRing, mx));
                 (t.0 + x.0 + y.0, t.1 + x.1 + y.1)
             }
             k => {
@@ -553,6 +607,7 @@ impl Wcsph {
             walls,
             all,
             kick,
+            sweep: SWEEPS.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             near_walls: &self.near_walls,
             material,
             dt,
