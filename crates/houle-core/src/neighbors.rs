@@ -399,17 +399,28 @@ impl Grid {
                 ),
             "grids of different cells"
         );
-        let n = self.cell_start[self.nx * self.ny] as usize;
-        out.clear();
+        let ncell = self.nx * self.ny;
+        let n = self.cell_start[ncell] as usize;
+        // (every element is written below)
         out.resize(n, true);
         if other.near.is_empty() {
+            out.fill(true);
             return;
         }
-        for (c, w) in self.cell_start.windows(2).enumerate() {
-            if !other.near[c] {
-                out[w[0] as usize..w[1] as usize].fill(false);
-            }
-        }
+        // the points of each run of cells with the same answer at once,
+        // the cells in two halves of about half the points each, in
+        // parallel
+        let mid = self
+            .cell_start
+            .partition_point(|&s| (s as usize) < n / 2)
+            .min(ncell);
+        let cut = self.cell_start[mid] as usize;
+        let (a, b) = out.split_at_mut(cut);
+        let (starts, near) = (&self.cell_start[..], &other.near[..]);
+        crate::par::join(
+            || fill_runs(starts, near, 0..mid, a, 0),
+            || fill_runs(starts, near, mid..ncell, b, cut),
+        );
     }
 
     #[inline]
@@ -677,6 +688,27 @@ impl Grid {
             cand.j[k] = 0;
         }
         cand.len = n;
+    }
+}
+
+/// `out[i − base] = near[c]` for the points `i` of every cell `c` in
+/// `cells` (`starts`: the cells' first points; `out` holds the points of
+/// those cells, from point `base`), a run of cells with the same flag at
+/// once.
+fn fill_runs(
+    starts: &[u32],
+    near: &[bool],
+    cells: std::ops::Range<usize>,
+    out: &mut [bool],
+    base: usize,
+) {
+    let mut c = cells.start;
+    while c < cells.end {
+        let flag = near[c];
+        let run = near[c..cells.end].iter().position(|&f| f != flag);
+        let e = run.map_or(cells.end, |k| c + k);
+        out[starts[c] as usize - base..starts[e] as usize - base].fill(flag);
+        c = e;
     }
 }
 
