@@ -159,12 +159,14 @@ pub fn band_ops(a: usize, b: usize, rows: usize, mut emit: impl FnMut(Op)) {
 /// either order or at once (they touch different rows), then `last`.
 #[derive(Clone, Copy, Debug)]
 pub struct Seam {
-    /// The continuity call across the seam and the updates it completes.
-    pub head: [Op; 3],
-    /// The momentum calls below the seam.
-    pub below: [Op; 2],
-    /// The momentum calls above the seam.
-    pub above: [Op; 2],
+    /// The continuity call across the seam.
+    pub head: [Op; 1],
+    /// The update of the row below the seam, which that call completes,
+    /// and the momentum calls below the seam.
+    pub below: [Op; 3],
+    /// The update of the row above the seam and the momentum calls above
+    /// it.
+    pub above: [Op; 3],
     /// The momentum call across the seam.
     pub last: Op,
 }
@@ -173,9 +175,9 @@ pub struct Seam {
 pub fn seam(b: usize) -> Seam {
     assert!(b >= 4 && b.is_multiple_of(2));
     Seam {
-        head: [Op::Continuity(b - 1), Op::Update(b - 1), Op::Update(b)],
-        below: [Op::Momentum(b - 2), Op::Momentum(b - 3)],
-        above: [Op::Momentum(b), Op::Momentum(b + 1)],
+        head: [Op::Continuity(b - 1)],
+        below: [Op::Update(b - 1), Op::Momentum(b - 2), Op::Momentum(b - 3)],
+        above: [Op::Update(b), Op::Momentum(b), Op::Momentum(b + 1)],
         last: Op::Momentum(b - 1),
     }
 }

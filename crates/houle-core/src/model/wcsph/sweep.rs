@@ -495,7 +495,10 @@ impl Shared<'_> {
                 par::join(
                     || {
                         for &op in &seam.below {
-                            let lists = Lists::TryRing;
+                            let lists = match op {
+                                Op::Momentum(_) => Lists::TryRing,
+                                _ => Lists::None,
+                            };
                             add(&mut x, self.run(op, &mut lo, lists, &mut mx_lo));
                         }
                     },
