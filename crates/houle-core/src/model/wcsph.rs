@@ -500,20 +500,17 @@ impl Wcsph {
         }
         let maxima = if let Some(done) = finished {
             // the sweep did all but the particles near a wall: those alone
-            // here, a run of cells at a time
+            // here, in chunks of particles
             let near = &self.near_walls;
             let m = par::chunks2_max(&mut a, &mut v, par::UNEVEN_MAX, |s, a, v| {
-                let mut m: (Real, Real) = (0.0, 0.0);
+                let mut m = (0.0, 0.0);
                 for (k, (a, v)) in a.iter_mut().zip(v.iter_mut()).enumerate() {
-                    if !near[s + k] {
-                        continue;
+                    if near[s + k] {
+                        let i = s + k;
+                        *a = NeighborList::with(|nb| momentum_at(&walls, nb, i, *v, *a, true));
+                        let (v2, a2) = kick_squares(v, *a, kick);
+                        m = (Real::max(m.0, v2), Real::max(m.1, a2));
                     }
-                    let i = s + k;
-                    *a = NeighborList::with(|nb| momentum_at(&walls, nb, i, *v, *a, true));
-                    if let Some(k) = kick {
-                        *v += *a * k;
-                    }
-                    m = (m.0.max(v.length_squared()), m.1.max(a.length_squared()));
                 }
                 m
             });
@@ -529,12 +526,7 @@ impl Wcsph {
                         walls.body_at(walls.x[i]) + *a
                     };
                 }
-                if let Some(k) = kick {
-                    *v += *a * k;
-                }
-                // squared: the root of the largest is the largest root (the
-                // square root is rounded correctly, so it keeps the order)
-                (v.length_squared(), a.length_squared())
+                kick_squares(v, *a, kick)
             })
         };
         (fluid.a, fluid.v) = (a, v);
@@ -616,6 +608,17 @@ impl Wcsph {
         }
         dt
     }
+}
+
+/// With `kick = Some(k)`, `v += k·a`; then |v|² and |a|² (squared: the
+/// root of the largest is the largest root, the square root being
+/// rounded correctly).
+#[inline(always)]
+fn kick_squares(v: &mut Vec2, a: Vec2, kick: Option<Real>) -> (Real, Real) {
+    if let Some(k) = kick {
+        *v += a * k;
+    }
+    (v.length_squared(), a.length_squared())
 }
 
 simd::multiversion! {

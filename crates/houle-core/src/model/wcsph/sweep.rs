@@ -122,6 +122,14 @@ enum Lists {
     Seam(usize),
 }
 
+/// The [`SEAM`] slot of row `r`, one of the first two above the seam at
+/// row `edge`: where the band above keeps its lists and the seam's chain
+/// above finds them.
+fn above_seam(r: usize, edge: usize) -> Lists {
+    debug_assert!((edge..edge + 2).contains(&r));
+    Lists::Seam(r - edge)
+}
+
 /// Kept entries per particle assumed by [`worth_it`]: the forward half of
 /// about 28 neighbours at h = 1.5·dx (12.4 on average in the dam break),
 /// rounded up to whole quads of 4 with a margin.
@@ -414,7 +422,7 @@ impl Shared<'_> {
                 // its chain below: no later call of the band overwrites
                 // them; the first two above one go to the seam slots)
                 Op::Continuity(r) if in_band(r) || (b < rows && r + 3 >= b) => Lists::Ring,
-                Op::Continuity(r) if a > 0 && r < a + 2 => Lists::Seam(r - a),
+                Op::Continuity(r) if a > 0 && r < a + 2 => above_seam(r, a),
                 Op::Momentum(r) if in_band(r) => Lists::Ring,
                 _ => Lists::None,
             };
@@ -505,7 +513,7 @@ impl Shared<'_> {
                     || {
                         for &op in &seam.above {
                             let lists = match op {
-                                Op::Momentum(r) => Lists::Seam(r - b),
+                                Op::Momentum(r) => above_seam(r, b),
                                 _ => Lists::None,
                             };
                             add(&mut y, self.run(op, &mut hi, lists, &mut mx_hi));
